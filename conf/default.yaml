@@ -1,0 +1,23 @@
+# Default scale for a 2-core laptop-class machine: the whole pipeline in under an hour.
+# Every key is documented in hgc/config.py; override any with --set section.key=value.
+run:
+  seed: 0
+  workers: 2
+hand:
+  name: hit_dlr2
+objects:
+  num_objects: 36          # 14 families round-robin, 2-3 objects each
+  test_fraction: 0.2       # per family, held out as novel objects
+  min_extent: 0.03
+  max_extent: 0.25
+  density: 500.0
+  decomposition: vhacd     # used for imported meshes and families without exact parts
+  max_convex_parts: 12
+  import_dirs: []
+  import_units: auto
+  import_split: auto
+grasps:
+  points_per_object: 512
+  depths: [-0.01, 0.0, 0.01]
+  angles: 8
+  types: [0, 1, 2, 3, 4]

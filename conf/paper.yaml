@@ -1,0 +1,15 @@
+# The paper's scale (Li et al., ICRA 2022, section IV): 179+ objects, 512 points each.
+# Meant for a cluster (see docs/orchestration.md); far beyond one laptop.
+run:
+  seed: 0
+  workers: 16
+objects:
+  num_objects: 182         # 14 families x 13 objects >= the paper's 179
+  test_fraction: 0.2
+  decomposition: coacd     # slower, tighter parts; a one-time cost per object
+  max_convex_parts: 16
+grasps:
+  points_per_object: 512
+  depths: [-0.02, -0.01, 0.0, 0.01, 0.02]
+  angles: 12
+  types: [0, 1, 2, 3, 4]

@@ -1,0 +1,15 @@
+# Toy scale for tests and a first look: every stage runs in seconds.
+run:
+  seed: 0
+  workers: 2
+objects:
+  num_objects: 6
+  families: [box, cylinder, mug, ball, torus, banana]
+  test_fraction: 0.2
+  decomposition: vhacd
+  max_convex_parts: 8
+grasps:
+  points_per_object: 16
+  depths: [0.0]
+  angles: 2
+  types: [0, 1, 2, 3, 4]

@@ -1,0 +1,1 @@
+"""Prefect flows: thin tasks over hgc functions, one module per pipeline stage."""

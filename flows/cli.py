@@ -1,0 +1,73 @@
+"""The command line shared by every flow module (``python -m flows.<stage>``).
+
+Options common to all stages: ``--config``, ``--set key=value`` (repeatable),
+``--data-dir`` and ``--tracking-uri``. A failure exits non-zero with a one-line reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from hgc.config import Config, ConfigError, load_config
+
+DEFAULT_DATA_DIR = "data"
+DEFAULT_TRACKING_URI = "sqlite:///mlruns/mlflow.db"
+
+
+@dataclass(frozen=True)
+class StageArgs:
+    """What a stage's flow receives from the command line."""
+
+    config: Config
+    config_path: str | None
+    data_dir: Path
+    tracking_uri: str
+    extra: argparse.Namespace
+
+
+def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=description)
+    p.add_argument("--config", default=None, help="YAML config (default: built-in defaults = conf/default.yaml)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="dotted override, e.g. --set objects.num_objects=12 (repeatable)")
+    p.add_argument("--data-dir", default=DEFAULT_DATA_DIR, help="root of every store (default: data/)")
+    p.add_argument("--tracking-uri", default=DEFAULT_TRACKING_URI, help="MLflow tracking URI")
+    return p
+
+
+def parse_stage_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None = None) -> StageArgs:
+    ns = parser.parse_args(argv)
+    cfg = load_config(ns.config, ns.overrides)
+    return StageArgs(config=cfg, config_path=ns.config, data_dir=Path(ns.data_dir),
+                     tracking_uri=ns.tracking_uri, extra=ns)
+
+
+def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParser,
+             argv: Sequence[str] | None = None) -> int:
+    """Parse, run ``main`` and turn any failure into one line on stderr and exit code 1.
+
+    Set ``HGC_TRACEBACK=1`` to see the full traceback.
+    """
+    try:
+        args = parse_stage_args(parser, argv)
+        main(args)
+    except ConfigError as e:
+        print(f"{parser.prog}: config error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted; finished units are kept, run again to resume", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 - the CLI's contract is one line, not a traceback
+        if os.environ.get("HGC_TRACEBACK"):
+            traceback.print_exc()
+        reason = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        print(f"{parser.prog}: failed: {type(e).__name__}: {reason} (HGC_TRACEBACK=1 for details)",
+              file=sys.stderr)
+        return 1
+    return 0

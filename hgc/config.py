@@ -1,0 +1,259 @@
+"""Typed, self-validating stage configs, loaded from ``conf/*.yaml`` with dotted overrides.
+
+A config file is a YAML mapping with one section per stage (``run``, ``hand``, ``objects``,
+...). Every section is a frozen dataclass below; its fields are the only keys accepted.
+Unknown keys, wrong types and out-of-range values fail with a :class:`ConfigError` whose
+message starts with the dotted key to change, e.g. ``objects.num_objects: must be >= 1``.
+
+Overrides use the same dotted keys and YAML values: ``--set grasps.points_per_object=64``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "RunConfig",
+    "HandConfig",
+    "ObjectsConfig",
+    "GraspsConfig",
+    "Config",
+    "load_config",
+    "apply_override",
+]
+
+
+class ConfigError(ValueError):
+    """A config value that cannot be used; the message begins with the dotted key."""
+
+
+def _require(ok: bool, key: str, message: str) -> None:
+    if not ok:
+        raise ConfigError(f"{key}: {message}")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Settings shared by every stage."""
+
+    seed: int = 0  # root of every random choice; stage seeds are derived from it
+    workers: int = 2  # parallel workers (threads) per flow on one machine
+
+    def __post_init__(self) -> None:
+        _require(self.seed >= 0, "run.seed", "must be >= 0")
+        _require(self.workers >= 1, "run.workers", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class HandConfig:
+    """Which hand description to load (see ``hgc.hand``)."""
+
+    name: str = "hit_dlr2"
+
+    def __post_init__(self) -> None:
+        _require(self.name == "hit_dlr2", "hand.name", f"unknown hand {self.name!r}; known: 'hit_dlr2'")
+
+
+FAMILIES = (
+    "box",
+    "cylinder",
+    "bottle",
+    "mug",
+    "bowl",
+    "ball",
+    "ellipsoid",
+    "capsule",
+    "torus",
+    "cone",
+    "tool",
+    "banana",
+    "superquadric",
+    "blob",
+)
+
+
+@dataclass(frozen=True)
+class ObjectsConfig:
+    """The object library: procedural families plus optional imported mesh folders."""
+
+    num_objects: int = 36  # procedural objects, families taken round-robin
+    families: tuple[str, ...] = FAMILIES
+    test_fraction: float = 0.2  # share of each family held out as novel (test) objects
+    min_extent: float = 0.03  # m, smallest allowed longest side of an object
+    max_extent: float = 0.25  # m, largest allowed longest side of an object
+    density: float = 500.0  # kg/m^3, household objects are mostly light plastics and wood
+    decomposition: Literal["coacd", "vhacd", "hull"] = "vhacd"
+    max_convex_parts: int = 12  # upper bound on convex collision parts per object
+    import_dirs: tuple[str, ...] = ()  # folders of .obj/.stl/.ply meshes to add to the library
+    import_units: Literal["auto", "m", "cm", "mm"] = "auto"
+    import_split: Literal["train", "test", "auto"] = "auto"  # auto: test_fraction of them
+
+    def __post_init__(self) -> None:
+        _require(self.num_objects >= 0, "objects.num_objects", "must be >= 0")
+        _require(len(self.families) > 0, "objects.families", "must name at least one family")
+        for fam in self.families:
+            _require(fam in FAMILIES, "objects.families", f"unknown family {fam!r}; known: {', '.join(FAMILIES)}")
+        _require(0.0 <= self.test_fraction < 1.0, "objects.test_fraction", "must be in [0, 1)")
+        _require(0.005 <= self.min_extent < self.max_extent, "objects.min_extent",
+                 "must be >= 0.005 m and below objects.max_extent")
+        _require(self.max_extent <= 1.0, "objects.max_extent", "must be <= 1.0 m")
+        _require(self.density > 0, "objects.density", "must be > 0")
+        _require(1 <= self.max_convex_parts <= 64, "objects.max_convex_parts", "must be in [1, 64]")
+
+
+@dataclass(frozen=True)
+class GraspsConfig:
+    """Single-object grasp synthesis (candidates and MuJoCo trials)."""
+
+    points_per_object: int = 512  # surface points per object, evenly spaced
+    depths: tuple[float, ...] = (-0.01, 0.0, 0.01)  # m, palm offset along the approach axis
+    angles: int = 8  # in-plane angles evenly spread over [-pi, pi)
+    types: tuple[int, ...] = (0, 1, 2, 3, 4)  # grasp-type indices to try
+
+    def __post_init__(self) -> None:
+        _require(self.points_per_object >= 1, "grasps.points_per_object", "must be >= 1")
+        _require(len(self.depths) >= 1, "grasps.depths", "must hold at least one depth")
+        _require(all(abs(d) <= 0.1 for d in self.depths), "grasps.depths", "each depth must be within +-0.1 m")
+        _require(self.angles >= 1, "grasps.angles", "must be >= 1")
+        _require(len(self.types) >= 1 and all(0 <= t <= 4 for t in self.types), "grasps.types",
+                 "must list type indices in 0..4")
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole pipeline's settings, one section per stage."""
+
+    run: RunConfig = field(default_factory=RunConfig)
+    hand: HandConfig = field(default_factory=HandConfig)
+    objects: ObjectsConfig = field(default_factory=ObjectsConfig)
+    grasps: GraspsConfig = field(default_factory=GraspsConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        return _to_plain(self)
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def _to_plain(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple):
+        return [_to_plain(x) for x in obj]
+    return obj
+
+
+def _coerce(value: Any, hint: Any, key: str) -> Any:
+    """Check ``value`` against the type ``hint``; return it in the field's own type."""
+    origin = typing.get_origin(hint)
+    if dataclasses.is_dataclass(hint):
+        _require(isinstance(value, dict), key, f"expected a mapping of settings, got {value!r}")
+        return _build(hint, value, key)
+    if origin is Literal:
+        choices = typing.get_args(hint)
+        _require(value in choices, key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        return value
+    if origin is tuple:
+        (item_hint, _ellipsis) = typing.get_args(hint)
+        if not isinstance(value, list | tuple):
+            value = [value]
+        return tuple(_coerce(v, item_hint, f"{key}[{i}]") for i, v in enumerate(value))
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(hint)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _coerce(value, a, key)
+            except ConfigError as e:
+                errors.append(str(e))
+        raise ConfigError(errors[0] if errors else f"{key}: bad value {value!r}")
+    if hint is bool:
+        _require(isinstance(value, bool), key, f"expected true/false, got {value!r}")
+        return value
+    if hint is int:
+        _require(isinstance(value, int) and not isinstance(value, bool), key, f"expected an integer, got {value!r}")
+        return value
+    if hint is float:
+        _require(isinstance(value, int | float) and not isinstance(value, bool), key,
+                 f"expected a number, got {value!r}")
+        return float(value)
+    if hint is str:
+        _require(isinstance(value, str), key, f"expected a string, got {value!r}")
+        return value
+    raise ConfigError(f"{key}: unsupported setting type {hint!r}")
+
+
+def _build(cls: type, values: dict[str, Any], prefix: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    for k in values:
+        key = f"{prefix}.{k}" if prefix else str(k)
+        _require(k in names, key, f"unknown setting; known in {prefix or 'the top level'}: {', '.join(sorted(names))}")
+    kwargs = {}
+    for k, v in values.items():
+        key = f"{prefix}.{k}" if prefix else k
+        kwargs[k] = _coerce(v, hints[k], key)
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except TypeError as e:  # pragma: no cover - guarded by the key check above
+        raise ConfigError(f"{prefix}: {e}") from e
+
+
+def apply_override(tree: dict[str, Any], assignment: str) -> None:
+    """Apply one ``dotted.key=value`` assignment (value in YAML syntax) to a plain dict tree."""
+    if "=" not in assignment:
+        raise ConfigError(f"{assignment}: an override must look like section.key=value")
+    key, raw = assignment.split("=", 1)
+    key = key.strip()
+    parts = key.split(".")
+    _require(all(parts), key, "empty part in dotted key")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{key}: value {raw!r} is not valid YAML ({e.__class__.__name__})") from e
+    node = tree
+    for p in parts[:-1]:
+        nxt = node.setdefault(p, {})
+        _require(isinstance(nxt, dict), key, f"{p!r} is a value, not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def load_config(path: str | Path | None = None, overrides: typing.Iterable[str] = ()) -> Config:
+    """Load a config file (or the built-in defaults when ``path`` is None) and apply overrides.
+
+    Raises:
+        ConfigError: the file is missing or not a mapping, or a key or value is bad; the
+            message names the file or the dotted key.
+    """
+    tree: dict[str, Any] = {}
+    if path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"{p}: config file not found")
+        try:
+            loaded = yaml.safe_load(p.read_text())
+        except yaml.YAMLError as e:
+            raise ConfigError(f"{p}: not valid YAML: {e}") from e
+        if loaded is None:
+            loaded = {}
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"{p}: the top level must be a mapping of sections")
+        tree = loaded
+    for o in overrides:
+        apply_override(tree, o)
+    return _build(Config, tree, "")
