@@ -1,0 +1,100 @@
+"""A kinematic tree of rigid links with hinge joints and convex collision geoms.
+
+The description is the single source of truth for a hand: the MJCF writer
+(:mod:`hgc.hand.mjcf`), the numpy forward kinematics (:mod:`hgc.hand.kinematics`) and the
+FCL collision model (:mod:`hgc.hand.collision`) all read it, so they agree by construction.
+
+Frames: every link frame is given relative to its parent link frame; the root link (index
+0) is the palm, whose frame is the *palm frame* of docs/frames.md. A link's joint (if any)
+sits at the link origin, its axis in the link frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Geom:
+    """One convex collision primitive attached to a link.
+
+    kind: "capsule" (size = (radius, half_length), axis = local z, like MuJoCo and FCL)
+          or "box" (size = half extents (x, y, z)).
+    pos: (3,) metres, in the link frame. quat: (4,) [w, x, y, z], in the link frame.
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Link:
+    """A rigid body of the hand.
+
+    parent: index of the parent link (-1 for the root).
+    pos, quat: the link frame in the parent link frame at zero joint angle (m, [w,x,y,z]).
+    joint: name of the hinge joint at the link origin, or None for a rigid link.
+    axis: (3,) unit hinge axis in the link frame.
+    mass: kg; the inertia is computed by MuJoCo from the geoms' shapes.
+    """
+
+    name: str
+    parent: int
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float]
+    joint: str | None
+    axis: tuple[float, float, float]
+    mass: float
+    geoms: tuple[Geom, ...]
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """joint ``follower`` = ratio * joint ``leader`` (an equality constraint in MuJoCo)."""
+
+    follower: str
+    leader: str
+    ratio: float = 1.0
+
+
+@dataclass(frozen=True)
+class HandDescription:
+    """Links (topologically ordered: a parent precedes its children), joints and actuators."""
+
+    name: str
+    links: tuple[Link, ...]
+    joint_names: tuple[str, ...]  # the public joint order (the order of ``joints`` vectors)
+    joint_limits: np.ndarray  # (J, 2) float, radians, in joint_names order
+    actuated: tuple[str, ...]  # names of the joints that carry a position actuator
+    couplings: tuple[Coupling, ...]
+    actuator_kp: dict[str, float]  # N*m/rad per actuated joint
+    actuator_force: dict[str, float]  # N*m, symmetric force limit per actuated joint
+    palm_center: np.ndarray  # (3,) m, palm frame: centre of the palm's inner face
+    approach_axis: np.ndarray  # (3,) unit, palm frame: direction the palm faces
+
+    def __post_init__(self) -> None:
+        names = [lk.name for lk in self.links]
+        if len(set(names)) != len(names):
+            raise ValueError(f"hand {self.name}: duplicate link names")
+        for i, lk in enumerate(self.links):
+            if not (-1 <= lk.parent < i):
+                raise ValueError(f"hand {self.name}: link {lk.name} must come after its parent")
+        joints = [lk.joint for lk in self.links if lk.joint]
+        if sorted(joints) != sorted(self.joint_names):
+            raise ValueError(f"hand {self.name}: joint_names do not match the links' joints")
+        if np.shape(self.joint_limits) != (len(self.joint_names), 2):
+            raise ValueError(f"hand {self.name}: joint_limits must be ({len(self.joint_names)}, 2)")
+        for a in self.actuated:
+            if a not in self.joint_names:
+                raise ValueError(f"hand {self.name}: actuated joint {a} is not a joint")
+
+    @property
+    def joint_link_index(self) -> np.ndarray:
+        """(J,) int: for each joint in ``joint_names`` order, the index of its link."""
+        where = {lk.joint: i for i, lk in enumerate(self.links) if lk.joint}
+        return np.array([where[j] for j in self.joint_names], dtype=int)

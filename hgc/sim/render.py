@@ -1,0 +1,36 @@
+"""Offscreen RGB rendering of a MuJoCo model for figures (EGL or OSMesa, set MUJOCO_GL)."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def render_views(model: mujoco.MjModel, data: mujoco.MjData, lookat, distance: float,
+                 views: list[tuple[float, float]], width: int = 480, height: int = 480) -> list[np.ndarray]:
+    """RGB images from a free camera orbiting ``lookat``.
+
+    Args:
+        lookat: (3,) m, world point the camera looks at.
+        distance: m, camera distance from ``lookat``.
+        views: (azimuth, elevation) pairs in degrees (MuJoCo's free-camera convention).
+    Returns:
+        list of (height, width, 3) uint8 images.
+    """
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+    out = []
+    with mujoco.Renderer(model, height=height, width=width) as r:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = lookat
+        cam.distance = distance
+        for az, el in views:
+            cam.azimuth, cam.elevation = az, el
+            r.update_scene(data, camera=cam)
+            out.append(r.render().copy())
+    return out
