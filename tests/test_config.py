@@ -1,0 +1,61 @@
+"""Config loading: files, dotted overrides, and errors that name the key."""
+
+import subprocess
+import sys
+
+import pytest
+
+from hgc.config import ConfigError, load_config
+
+
+@pytest.mark.parametrize("name", ["smoke", "default", "paper"])
+def test_shipped_configs_load(repo_root, name):
+    cfg = load_config(repo_root / "conf" / f"{name}.yaml")
+    assert cfg.run.seed >= 0
+
+
+def test_default_yaml_equals_builtin_defaults(repo_root):
+    assert load_config(repo_root / "conf" / "default.yaml") == load_config(None)
+
+
+def test_paper_scale_has_at_least_179_objects(repo_root):
+    assert load_config(repo_root / "conf" / "paper.yaml").objects.num_objects >= 179
+
+
+def test_dotted_override(repo_root):
+    cfg = load_config(repo_root / "conf" / "smoke.yaml", ["grasps.points_per_object=64", "grasps.depths=[0.01]"])
+    assert cfg.grasps.points_per_object == 64 and cfg.grasps.depths == (0.01,)
+
+
+@pytest.mark.parametrize("override, key", [
+    ("objects.num_objectz=3", "objects.num_objectz"),
+    ("grasps.points_per_object=many", "grasps.points_per_object"),
+    ("grasps.points_per_object=0", "grasps.points_per_object"),
+    ("objects.decomposition=magic", "objects.decomposition"),
+    ("objects.families=[box, spaceship]", "objects.families"),
+    ("nosection.key=1", "nosection"),
+    ("run.seed", "run.seed"),
+])
+def test_bad_values_name_the_key(override, key):
+    with pytest.raises(ConfigError) as e:
+        load_config(None, [override])
+    assert str(e.value).startswith(key)
+
+
+def test_bad_file_is_named(tmp_path):
+    p = tmp_path / "x.yaml"
+    p.write_text("- a list\n")
+    with pytest.raises(ConfigError, match="x.yaml"):
+        load_config(p)
+    with pytest.raises(ConfigError, match="not found"):
+        load_config(tmp_path / "missing.yaml")
+
+
+def test_hgc_never_imports_prefect(repo_root):
+    code = ("import sys, pkgutil, importlib, hgc\n"
+            "for m in pkgutil.walk_packages(hgc.__path__, 'hgc.'):\n"
+            "    if not m.name.endswith('__main__'): importlib.import_module(m.name)\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'prefect')\n"
+            "assert not bad, f'hgc imports prefect: {bad[:3]}'\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=repo_root, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
