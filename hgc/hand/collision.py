@@ -32,6 +32,12 @@ class HandCollider:
         self.objects = [fcl.CollisionObject(_shape(g.kind, g.size), fcl.Transform()) for g in self.geoms]
         self.names = [g.name for g in self.geoms]
 
+    def place(self, geom_poses: np.ndarray) -> list[fcl.CollisionObject]:
+        """Move every geom. geom_poses: (G, 4, 4) float geom -> world (``Hand.geom_poses``)."""
+        for obj, T in zip(self.objects, geom_poses, strict=True):
+            obj.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
+        return self.objects
+
     def set_configuration(self, palm_pose: np.ndarray, joints: np.ndarray) -> list[fcl.CollisionObject]:
         """Place every geom for one hand configuration.
 
@@ -40,23 +46,21 @@ class HandCollider:
         Returns:
             the hand's collision objects, in geom order (the same objects, moved).
         """
-        poses = geom_poses(self.desc, palm_pose[None], np.asarray(joints)[None])[0]
-        for obj, T in zip(self.objects, poses, strict=True):
-            obj.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
-        return self.objects
+        return self.place(geom_poses(self.desc, palm_pose[None], np.asarray(joints)[None])[0])
 
-    def collides(self, palm_pose: np.ndarray, joints: np.ndarray, others: list[fcl.CollisionObject]) -> bool:
-        """True if any hand geom overlaps (or is contained in) any of ``others``."""
-        hand = self.set_configuration(palm_pose, joints)
-        manager = fcl.DynamicAABBTreeCollisionManager()
-        manager.registerObjects(list(others))
-        manager.setup()
-        data = fcl.CollisionData(request=fcl.CollisionRequest())
-        for obj in hand:
-            manager.collide(obj, data, fcl.defaultCollisionCallback)
+    def hits(self, others: fcl.DynamicAABBTreeCollisionManager) -> bool:
+        """True if any placed hand geom overlaps (or is contained in) anything in ``others``."""
+        for obj in self.objects:
+            data = fcl.CollisionData(request=fcl.CollisionRequest())
+            others.collide(obj, data, fcl.defaultCollisionCallback)
             if data.result.is_collision:
                 return True
         return False
+
+    def collides(self, palm_pose: np.ndarray, joints: np.ndarray, others: list[fcl.CollisionObject]) -> bool:
+        """True if the hand at this configuration overlaps any of ``others``."""
+        self.set_configuration(palm_pose, joints)
+        return self.hits(make_manager(others))
 
     def colliding_geoms(self, palm_pose: np.ndarray, joints: np.ndarray,
                         others: list[fcl.CollisionObject]) -> list[str]:
@@ -69,3 +73,11 @@ class HandCollider:
                     hits.append(name)
                     break
         return hits
+
+
+def make_manager(objects: list[fcl.CollisionObject]) -> fcl.DynamicAABBTreeCollisionManager:
+    """A broad-phase manager over fixed collision objects (build once, query many times)."""
+    manager = fcl.DynamicAABBTreeCollisionManager()
+    manager.registerObjects(list(objects))
+    manager.setup()
+    return manager

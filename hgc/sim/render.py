@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import mujoco
+import numpy as np
 
 
 def render_views(model: mujoco.MjModel, data: mujoco.MjData, lookat, distance: float,
