@@ -7,6 +7,7 @@ hand:
   name: hit_dlr2
 objects:
   num_objects: 36          # 14 families round-robin, 2-3 objects each
+  families: [box, cylinder, bottle, mug, bowl, ball, ellipsoid, capsule, torus, cone, tool, banana, superquadric, blob]
   test_fraction: 0.2       # per family, held out as novel objects
   min_extent: 0.03
   max_extent: 0.25
@@ -17,7 +18,9 @@ objects:
   import_units: auto
   import_split: auto
 grasps:
-  points_per_object: 512
-  depths: [-0.01, 0.0, 0.01]
-  angles: 8
+  points_per_object: 256   # evenly spaced surface points (paper: 512)
+  depths: [0.015, 0.03, 0.045]
+  angles: 6
   types: [0, 1, 2, 3, 4]
+  max_trials_per_object: 3000   # of ~23k candidates, after the FCL pre-filter
+  trials_per_chunk: 500

@@ -10,6 +10,8 @@ objects:
   max_convex_parts: 16
 grasps:
   points_per_object: 512
-  depths: [-0.02, -0.01, 0.0, 0.01, 0.02]
-  angles: 12
+  depths: [0.0, 0.01, 0.02, 0.03, 0.04, 0.05]
+  angles: 8                # 512 x 6 x 8 x 5 = 122,880 candidates per object (paper: > 100k trials)
   types: [0, 1, 2, 3, 4]
+  max_trials_per_object: 0
+  trials_per_chunk: 2000

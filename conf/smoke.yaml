@@ -10,6 +10,8 @@ objects:
   max_convex_parts: 8
 grasps:
   points_per_object: 16
-  depths: [0.0]
-  angles: 2
+  depths: [0.03, 0.045]
+  angles: 4
   types: [0, 1, 2, 3, 4]
+  max_trials_per_object: 200
+  trials_per_chunk: 100

@@ -113,15 +113,20 @@ class ObjectsConfig:
 class GraspsConfig:
     """Single-object grasp synthesis (candidates and MuJoCo trials)."""
 
-    points_per_object: int = 512  # surface points per object, evenly spaced
-    depths: tuple[float, ...] = (-0.01, 0.0, 0.01)  # m, palm offset along the approach axis
+    points_per_object: int = 512  # surface points per object, evenly spaced (paper: 512)
+    # m: how far beyond the surface point, into the object, the type's closing point goes
+    depths: tuple[float, ...] = (0.015, 0.03, 0.045)
     angles: int = 8  # in-plane angles evenly spread over [-pi, pi)
     types: tuple[int, ...] = (0, 1, 2, 3, 4)  # grasp-type indices to try
+    max_trials_per_object: int = 0  # simulate at most this many (seeded, even over types); 0 = all
+    trials_per_chunk: int = 500  # trials per stored part (the unit lost if a run is killed)
 
     def __post_init__(self) -> None:
         _require(self.points_per_object >= 1, "grasps.points_per_object", "must be >= 1")
         _require(len(self.depths) >= 1, "grasps.depths", "must hold at least one depth")
         _require(all(abs(d) <= 0.1 for d in self.depths), "grasps.depths", "each depth must be within +-0.1 m")
+        _require(self.max_trials_per_object >= 0, "grasps.max_trials_per_object", "must be >= 0 (0 = all)")
+        _require(self.trials_per_chunk >= 1, "grasps.trials_per_chunk", "must be >= 1")
         _require(self.angles >= 1, "grasps.angles", "must be >= 1")
         _require(len(self.types) >= 1 and all(0 <= t <= 4 for t in self.types), "grasps.types",
                  "must list type indices in 0..4")

@@ -14,8 +14,13 @@ def test_shipped_configs_load(repo_root, name):
     assert cfg.run.seed >= 0
 
 
-def test_default_yaml_equals_builtin_defaults(repo_root):
-    assert load_config(repo_root / "conf" / "default.yaml") == load_config(None)
+def test_default_yaml_sets_every_key_of_the_stages_it_names(repo_root):
+    import yaml
+
+    tree = yaml.safe_load((repo_root / "conf" / "default.yaml").read_text())
+    full = load_config(None).to_dict()
+    for section, values in tree.items():
+        assert set(values) == set(full[section]), f"conf/default.yaml: section {section} is incomplete"
 
 
 def test_paper_scale_has_at_least_179_objects(repo_root):
