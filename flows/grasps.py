@@ -1,0 +1,71 @@
+"""Single-object grasp synthesis as a Prefect flow.
+
+    python -m flows.grasps [--config conf/default.yaml] [--set grasps.points_per_object=64]
+
+One task per object (trials stored in chunks, so a killed run loses only the chunk in
+flight); objects whose chunks are all on disk are skipped. Ends with a success-rate table
+per object and type, printed and saved as a Prefect artifact.
+"""
+
+from __future__ import annotations
+
+import time
+
+from prefect import flow, get_run_logger, task
+from prefect.artifacts import create_markdown_artifact
+from prefect.task_runners import ThreadPoolTaskRunner
+
+from flows.cli import StageArgs, make_parser, run_main
+from hgc.config import Config
+from hgc.grasps.summary import format_table, markdown_table, success_table
+from hgc.grasps.synthesis import object_finished, synthesize_object
+from hgc.hand import load_hand
+from hgc.objects import ObjectLibrary
+
+
+@task(retries=1, retry_delay_seconds=2, task_run_name="grasps-{object_id}")
+def synthesize_task(data_dir: str, object_id: str, cfg: Config) -> dict:
+    logger = get_run_logger()
+    record = ObjectLibrary(data_dir).get(object_id)
+    return synthesize_object(data_dir, load_hand(cfg.hand.name), record, cfg.grasps, cfg.run.seed,
+                             log=logger.info)
+
+
+@flow(name="hgc-grasps", log_prints=True)
+def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "train") -> list[dict]:
+    """Simulate grasps for every object of ``split`` ("train", "test" or "all")."""
+    logger = get_run_logger()
+    library = ObjectLibrary(data_dir)
+    ids = library.ids(None if split == "all" else split)
+    todo = [oid for oid in ids if not object_finished(data_dir, oid)]
+    logger.info(f"{len(ids)} objects ({split}): {len(ids) - len(todo)} finished, {len(todo)} to simulate")
+    start = time.perf_counter()
+    futures = [synthesize_task.submit(data_dir, oid, cfg) for oid in todo]
+    for k, f in enumerate(futures, 1):
+        r = f.result()
+        logger.info(f"[{k}/{len(todo)}] {r['object_id']}: {r['simulated']} trials "
+                    f"({r['colliding']} of {r['candidates']} candidates dropped by FCL)")
+    hand = load_hand(cfg.hand.name)
+    rows = success_table(data_dir, ids, hand.type_names)
+    columns = ["object_id", "trials", "colliding", "success", *hand.type_names]
+    print(format_table(rows, columns))
+    print(f"grasps: {len(todo)} objects simulated in {time.perf_counter() - start:.1f} s")
+    create_markdown_artifact(markdown_table(rows, columns), key="grasp-success",
+                             description="Grasp success rate per object and type")
+    return rows
+
+
+def main(args: StageArgs) -> None:
+    runner = ThreadPoolTaskRunner(max_workers=args.config.run.workers)
+    grasps_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), args.extra.split)
+
+
+def build_parser():
+    p = make_parser("flows.grasps", "Simulate single-object grasps in MuJoCo (Prefect flow).")
+    p.add_argument("--split", default="train", choices=["train", "test", "all"],
+                   help="which objects of the library (default: train)")
+    return p
+
+
+if __name__ == "__main__":
+    raise SystemExit(run_main(main, build_parser()))

@@ -1,0 +1,154 @@
+"""Approach-based grasp candidates on one object (paper, section IV-A, Eq. 1).
+
+For every surface point p with outward normal n, depth d, in-plane angle alpha and type c:
+
+- approach a = -n (the palm's +z axis faces the object),
+- the fingers' direction r is a reference axis perpendicular to a, turned by alpha about a
+  (the palm's +y axis), and the palm's +x axis is r x a,
+- the hand is placed so that the type's *closing point* (where its moving fingertips
+  meet at the final preset, see :func:`closing_points`) lies at p + a * d: ``d`` is how far
+  beyond the surface, into the object, the fingers close (the paper's depth, measured from
+  the closing point instead of the wrist).
+
+A candidate whose hand, opened to the type's initial preset, already touches the object
+(FCL, containment included) is dropped before simulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hgc.geometry import make_pose, matrix_to_quat
+from hgc.geometry.sampling import even_surface_points
+from hgc.hand import Hand
+
+
+@dataclass(frozen=True)
+class GraspCandidates:
+    """K candidate grasps on one object, all arrays in the object frame.
+
+    point_id: (K,) int, index of the surface point. point, normal: (K, 3) float, m / unit.
+    depth: (K,) float m. angle: (K,) float rad. type: (K,) int 0-4.
+    position: (K, 3) float m, palm origin. quaternion: (K, 4) float [w, x, y, z], palm.
+    """
+
+    point_id: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    depth: np.ndarray
+    angle: np.ndarray
+    type: np.ndarray
+    position: np.ndarray
+    quaternion: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.point_id)
+
+    def select(self, mask_or_index: np.ndarray) -> GraspCandidates:
+        return GraspCandidates(**{k: getattr(self, k)[mask_or_index] for k in self.__dataclass_fields__})
+
+    def palm_poses(self) -> np.ndarray:
+        """(K, 4, 4) float palm -> object frame."""
+        from hgc.geometry import quat_to_matrix
+
+        return make_pose(quat_to_matrix(self.quaternion), self.position)
+
+
+def reference_axis(approach: np.ndarray) -> np.ndarray:
+    """A unit axis perpendicular to each approach direction (angle 0 of the in-plane turn).
+
+    Args: approach: (K, 3) float unit. Returns: (K, 3) float unit, perpendicular.
+    """
+    a = np.asarray(approach, dtype=float)
+    # Project the world axis least aligned with a; ties break toward x, then y.
+    pick = np.argmin(np.abs(a), axis=1)
+    e = np.eye(3)[pick]
+    r = e - np.sum(e * a, axis=1, keepdims=True) * a
+    return r / np.linalg.norm(r, axis=1, keepdims=True)
+
+
+def palm_rotations(approach: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Palm orientations for approach directions and in-plane angles.
+
+    Args:
+        approach: (K, 3) float unit, direction from the palm toward the object.
+        angle: (K,) float rad, turn of the finger direction about the approach.
+    Returns:
+        (K, 3, 3) float, columns = palm x, y (fingers), z (approach) in the object frame.
+    """
+    a = np.asarray(approach, dtype=float)
+    r0 = reference_axis(a)
+    s = np.cross(a, r0)
+    c, sn = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    y = c * r0 + sn * s  # r0 turned by angle about a
+    x = np.cross(y, a)
+    return np.stack([x, y, a], axis=2)
+
+
+ACTIVE_FINGER_MOTION = np.deg2rad(1.0)  # rad; a finger whose preset moves less is a bystander
+FINGER_TIP_OFFSET = 0.027  # m, fingertip beyond the distal joint (hgc.hand.hit_dlr2.DISTAL_LENGTH)
+
+
+def closing_points(hand: Hand) -> np.ndarray:
+    """(5, 3) float m, palm frame: per type, the mean fingertip position at the final
+    preset over the thumb and every finger that moves between init and final."""
+    out = []
+    links = hand.link_names
+    for t in hand.grasp_types.values():
+        L = hand.link_poses(np.eye(4), t.final)
+        tips = []
+        for k, finger in enumerate(("thumb", "fore", "middle", "ring", "little")):
+            moves = np.abs(t.final[4 * k:4 * k + 4] - t.init[4 * k:4 * k + 4]).max() > ACTIVE_FINGER_MOTION
+            if finger == "thumb" or moves:
+                T = L[links.index(f"{finger}_distal")]
+                tips.append(T[:3, 3] + T[:3, 1] * FINGER_TIP_OFFSET)
+        out.append(np.mean(tips, axis=0))
+    return np.array(out)
+
+
+def make_candidates(hand: Hand, points: np.ndarray, normals: np.ndarray, depths, angles, types) -> GraspCandidates:
+    """Every (point, depth, angle, type) combination as a palm pose (Eq. 1).
+
+    Args:
+        points, normals: (P, 3) float, object frame (m / unit outward).
+        depths: (D,) float m. angles: (A,) float rad. types: (C,) int.
+    """
+    P = len(points)
+    pid, di, ai, ci = np.meshgrid(np.arange(P), np.asarray(depths, float), np.asarray(angles, float),
+                                  np.asarray(types, int), indexing="ij")
+    pid, di, ai, ci = (x.reshape(-1) for x in (pid, di, ai, ci))
+    approach = -normals[pid]
+    R = palm_rotations(approach, ai)
+    target = points[pid] + approach * di[:, None]  # where the type's closing point goes
+    position = target - np.einsum("kij,kj->ki", R, closing_points(hand)[ci])
+    return GraspCandidates(point_id=pid, point=points[pid], normal=normals[pid], depth=di, angle=ai,
+                           type=ci, position=position, quaternion=matrix_to_quat(R))
+
+
+def sample_candidates(hand: Hand, mesh, num_points: int, depths, num_angles: int, types,
+                      rng: np.random.Generator) -> GraspCandidates:
+    """Evenly spaced surface points on ``mesh`` (object frame) and all their candidates."""
+    points, normals = even_surface_points(mesh, num_points, rng)
+    angles = -np.pi + 2 * np.pi * np.arange(num_angles) / num_angles
+    return make_candidates(hand, points, normals, depths, angles, types)
+
+
+def collision_free(hand: Hand, cands: GraspCandidates, object_parts: list) -> np.ndarray:
+    """(K,) bool: the hand at each candidate's initial preset does not touch the object.
+
+    Args:
+        object_parts: FCL collision objects of the object, placed in the object frame.
+    """
+    from hgc.hand.collision import make_manager
+
+    collider = hand.collider()
+    manager = make_manager(object_parts)
+    init = np.stack([t.init for t in hand.grasp_types.values()])[cands.type]
+    poses = hand.geom_poses(cands.palm_poses(), init)  # (K, G, 4, 4)
+    ok = np.ones(len(cands), dtype=bool)
+    for k in range(len(cands)):
+        collider.place(poses[k])
+        ok[k] = not collider.hits(manager)
+    return ok

@@ -1,0 +1,136 @@
+"""Grasp synthesis for one object: candidates -> FCL pre-filter -> MuJoCo trials -> columns.
+
+Deterministic: the candidate set, the subset simulated and every trial depend only on the
+config, the run seed and the object id.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hgc.config import GraspsConfig
+from hgc.grasps.candidates import GraspCandidates, collision_free, sample_candidates
+from hgc.hand import Hand
+from hgc.io.grasps import finished_chunks, read_object_stats, trials_table, write_trials
+from hgc.objects.collision import fcl_objects
+from hgc.objects.mjcf import object_mjcf
+from hgc.rng import make_rng
+from hgc.sim.grasp_trial import GraspWorld, TrialResult
+
+
+@dataclass(frozen=True)
+class TrialPlan:
+    """The candidates of one object that will be simulated, in chunks.
+
+    num_candidates: all (point, depth, angle, type) combinations.
+    num_colliding: dropped by the FCL pre-filter (hand at the initial preset touches).
+    num_skipped: collision-free but left out by ``grasps.max_trials_per_object``.
+    """
+
+    object_id: str
+    candidates: GraspCandidates
+    num_candidates: int
+    num_colliding: int
+    num_skipped: int
+    chunk_size: int
+
+    @property
+    def num_chunks(self) -> int:
+        return int(np.ceil(len(self.candidates) / self.chunk_size))
+
+    def chunk(self, k: int) -> GraspCandidates:
+        return self.candidates.select(np.arange(k * self.chunk_size, min((k + 1) * self.chunk_size,
+                                                                         len(self.candidates))))
+
+    def stats(self) -> dict:
+        return {"candidates": self.num_candidates, "colliding": self.num_colliding,
+                "skipped": self.num_skipped, "simulated": len(self.candidates)}
+
+
+def _budget(types: np.ndarray, budget: int, rng: np.random.Generator) -> np.ndarray:
+    """Sorted indices of at most ``budget`` rows, shared as evenly as possible over types."""
+    if budget <= 0 or len(types) <= budget:
+        return np.arange(len(types))
+    groups = [rng.permutation(np.flatnonzero(types == t)) for t in np.unique(types)]
+    take = np.zeros(len(groups), dtype=int)
+    left = budget
+    while left > 0:  # water-filling: give each type an equal share of what is left
+        open_ = [i for i, g in enumerate(groups) if take[i] < len(g)]
+        share = max(left // len(open_), 1)
+        for i in open_:
+            add = min(share, len(groups[i]) - take[i], left)
+            take[i] += add
+            left -= add
+    return np.sort(np.concatenate([g[:n] for g, n in zip(groups, take, strict=True)]))
+
+
+def plan_trials(hand: Hand, record, cfg: GraspsConfig, seed: int) -> TrialPlan:
+    """Candidates of ``record`` (an ``hgc.objects.ObjectRecord``), filtered and budgeted."""
+    rng = make_rng(seed, "grasps", record.object_id)
+    cands = sample_candidates(hand, record.mesh, cfg.points_per_object, cfg.depths, cfg.angles, cfg.types, rng)
+    free = collision_free(hand, cands, fcl_objects(record, np.eye(4)))
+    kept = cands.select(free)
+    pick = _budget(kept.type, cfg.max_trials_per_object, rng)
+    return TrialPlan(record.object_id, kept.select(pick), num_candidates=len(cands),
+                     num_colliding=int((~free).sum()), num_skipped=len(kept) - len(pick),
+                     chunk_size=cfg.trials_per_chunk)
+
+
+def make_world(hand: Hand, record, mass_scale: float = 1.0) -> GraspWorld:
+    """The MuJoCo world of ``record`` floating at the origin with the hand."""
+    asset, body = object_mjcf(record, name="object")
+    return GraspWorld(hand, asset, body, mass_scale=mass_scale)
+
+
+def trial_columns(object_id: str, cands: GraspCandidates, results: list[TrialResult]) -> dict[str, np.ndarray]:
+    """Numpy columns of the grasp store (``hgc.io.grasps.GRASP_SCHEMA``)."""
+    return {
+        "object_id": [object_id] * len(cands),
+        "point_id": cands.point_id.astype(np.int32),
+        "type": cands.type.astype(np.int8),
+        "depth": cands.depth.astype(np.float32),
+        "angle": cands.angle.astype(np.float32),
+        "point": cands.point,
+        "normal": cands.normal,
+        "position": cands.position,
+        "quaternion": cands.quaternion,
+        "joints": np.stack([r.joints for r in results]) if results else np.zeros((0, 20)),
+        "success": np.array([r.success for r in results], dtype=bool),
+        "outcome": np.array([r.outcome for r in results], dtype=object),
+        "closing_steps": np.array([r.closing_steps for r in results], dtype=np.int32),
+        "steps": np.array([r.steps for r in results], dtype=np.int32),
+        "contacts": np.array([r.contacts for r in results], dtype=np.int16),
+        "displacement": np.array([r.displacement for r in results], dtype=np.float32),
+        "rotation": np.array([r.rotation for r in results], dtype=np.float32),
+    }
+
+
+def object_finished(root, object_id: str) -> bool:
+    """True when every chunk of the object's plan is on disk (no planning needed)."""
+    stats = read_object_stats(root, object_id)
+    return bool(stats) and finished_chunks(root, object_id) >= set(range(stats["chunks"]))
+
+
+def synthesize_object(root, hand: Hand, record, cfg: GraspsConfig, seed: int, threads: int = 1,
+                      log=print) -> dict:
+    """Plan, simulate and store every chunk of one object's trials not yet on disk.
+
+    Returns the plan's counts plus ``success`` (successful trials written by this call).
+    """
+    plan = plan_trials(hand, record, cfg, seed)
+    stats = {**plan.stats(), "chunks": plan.num_chunks}
+    done = finished_chunks(root, record.object_id)
+    world = make_world(hand, record)
+    wins = 0
+    for k in range(plan.num_chunks):
+        if k in done:
+            continue
+        cands = plan.chunk(k)
+        results = world.run_many(cands.palm_poses(), cands.type, threads=threads)
+        write_trials(root, record.object_id, k, trials_table(trial_columns(record.object_id, cands, results)), stats)
+        wins += sum(r.success for r in results)
+        log(f"{record.object_id}: chunk {k + 1}/{plan.num_chunks} ({len(cands)} trials, "
+            f"{sum(r.success for r in results)} held)")
+    return {**stats, "object_id": record.object_id, "success": wins}

@@ -1,0 +1,120 @@
+"""Single-object grasp trials on disk: Parquet, hive-partitioned by object.
+
+Layout under the data root::
+
+    grasps/object_id=<id>/part-<chunk:05d>.parquet
+
+Each part is one chunk of trials of one object, written to a temporary name and renamed,
+so a part is either complete or absent: a killed run resumes by skipping existing parts.
+Part metadata records the candidate counts of the whole object (before and after the FCL
+pre-filter), so summaries need no extra files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+GRASPS_DIR = "grasps"
+NUM_JOINTS = 20
+
+GRASP_SCHEMA = pa.schema([
+    pa.field("object_id", pa.string()),
+    pa.field("point_id", pa.int32()),
+    pa.field("type", pa.int8()),
+    pa.field("depth", pa.float32()),  # m, closing point beyond the surface point
+    pa.field("angle", pa.float32()),  # rad, in-plane angle about the approach
+    pa.field("point", pa.list_(pa.float32(), 3)),  # m, object frame
+    pa.field("normal", pa.list_(pa.float32(), 3)),  # unit, outward, object frame
+    pa.field("position", pa.list_(pa.float64(), 3)),  # m, palm origin, object frame
+    pa.field("quaternion", pa.list_(pa.float64(), 4)),  # [w, x, y, z], palm, object frame
+    pa.field("joints", pa.list_(pa.float32(), NUM_JOINTS)),  # rad, after closing
+    pa.field("success", pa.bool_()),
+    pa.field("outcome", pa.string()),  # held / no_contact / slipped / dropped
+    pa.field("closing_steps", pa.int32()),
+    pa.field("steps", pa.int32()),
+    pa.field("contacts", pa.int16()),  # hand-object contacts after closing
+    pa.field("displacement", pa.float32()),  # m, object motion relative to the palm
+    pa.field("rotation", pa.float32()),  # rad, object rotation relative to the palm
+])
+
+
+def object_dir(root: str | Path, object_id: str) -> Path:
+    return Path(root) / GRASPS_DIR / f"object_id={object_id}"
+
+
+def part_path(root: str | Path, object_id: str, chunk: int) -> Path:
+    return object_dir(root, object_id) / f"part-{chunk:05d}.parquet"
+
+
+def _fixed(values: np.ndarray, width: int, dtype) -> pa.FixedSizeListArray:
+    flat = pa.array(np.asarray(values, dtype=dtype).reshape(-1))
+    return pa.FixedSizeListArray.from_arrays(flat, width)
+
+
+def trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
+    """An Arrow table in ``GRASP_SCHEMA`` from numpy columns (vectors as (K, n) arrays)."""
+    arrays = []
+    for field in GRASP_SCHEMA:
+        v = columns[field.name]
+        if pa.types.is_fixed_size_list(field.type):
+            arrays.append(_fixed(v, field.type.list_size, field.type.value_type.to_pandas_dtype()))
+        else:
+            arrays.append(pa.array(np.asarray(v) if field.name != "object_id" else list(v), type=field.type))
+    return pa.Table.from_arrays(arrays, schema=GRASP_SCHEMA)
+
+
+def write_trials(root: str | Path, object_id: str, chunk: int, table: pa.Table, stats: dict) -> Path:
+    """Write one chunk of trials atomically (temporary file, then rename)."""
+    final = part_path(root, object_id, chunk)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.parent / f".tmp-{uuid.uuid4().hex}.parquet"
+    meta = {b"hgc_stats": json.dumps(stats, sort_keys=True).encode()}
+    pq.write_table(table.replace_schema_metadata(meta), tmp)
+    os.replace(tmp, final)
+    return final
+
+
+def finished_chunks(root: str | Path, object_id: str) -> set[int]:
+    """Chunks of ``object_id`` already on disk."""
+    d = object_dir(root, object_id)
+    if not d.is_dir():
+        return set()
+    return {int(p.stem.split("-")[1]) for p in d.glob("part-*.parquet")}
+
+
+def read_object_grasps(root: str | Path, object_id: str) -> pa.Table:
+    """Every simulated trial of one object, one row per trial (``GRASP_SCHEMA``).
+
+    Poses are the palm pose in the object frame. Raises FileNotFoundError naming the
+    folder and the command to run when the object has no trials yet.
+    """
+    d = object_dir(root, object_id)
+    parts = sorted(d.glob("part-*.parquet")) if d.is_dir() else []
+    if not parts:
+        raise FileNotFoundError(f"{d}: no grasp trials for object {object_id!r}; run `python -m flows.grasps`")
+    return pa.concat_tables([pq.read_table(p, schema=GRASP_SCHEMA) for p in parts])
+
+
+def read_object_stats(root: str | Path, object_id: str) -> dict:
+    """The candidate counts stored with the object's first part (empty if none)."""
+    d = object_dir(root, object_id)
+    parts = sorted(d.glob("part-*.parquet")) if d.is_dir() else []
+    if not parts:
+        return {}
+    meta = pq.read_schema(parts[0]).metadata or {}
+    return json.loads(meta.get(b"hgc_stats", b"{}"))
+
+
+def grasp_object_ids(root: str | Path) -> list[str]:
+    """Objects with at least one part on disk."""
+    base = Path(root) / GRASPS_DIR
+    if not base.is_dir():
+        return []
+    return sorted(p.name.split("=", 1)[1] for p in base.glob("object_id=*") if any(p.glob("part-*.parquet")))

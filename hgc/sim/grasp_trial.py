@@ -1,0 +1,218 @@
+"""One grasp trial in MuJoCo: close, hold under gravity, shake (paper, section IV-A).
+
+World frame = object frame: the object starts at rest at the origin in its own frame, so a
+palm pose in the object frame is used as is. Protocol, per trial:
+
+1. **Place**: hand at the palm pose with the type's initial preset; the object floats (its
+   weight is cancelled by an applied force: gravity "off").
+2. **Close**: servo targets = the final preset; the fingers move until they reach it or
+   stall on the object (all finger joints slower than ``STALL_SPEED`` for ``STALL_STEPS``).
+   The joint angles at that moment are the grasp's ``joints``.
+3. **Hold**: gravity "on" (the cancelling force is removed); targets move ``HOLD_SQUEEZE``
+   further along the closing direction so the fingers press with a modest force.
+4. **Shake**: the wrist moves along three orthogonal axes and turns about them (sines of
+   different frequencies, amplitude ``SHAKE_TRANSLATION`` / ``SHAKE_ROTATION``).
+5. **Success** if, at the end, the object moved less than ``MAX_SLIP`` / ``MAX_TURN``
+   relative to the palm since the start of the hold and still touches the hand.
+   A trial ends early once its outcome is decided (no contact after closing, or slipping
+   beyond the thresholds).
+
+Simulation runs in chunks of ``CHUNK`` steps (``mj_step(..., nstep)``, in C, without the
+GIL), so Python bookkeeping stays small and threads run trials in parallel.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_to_matrix
+from hgc.hand import Hand
+
+CHUNK = 10  # steps per Python check (20 ms of simulated time)
+CLOSE_MAX_STEPS = 250  # 0.5 s: the slowest finger reaches its final preset in ~0.3 s in free air
+CLOSE_MIN_STEPS = 40  # don't call a stall before the fingers had time to start moving
+STALL_SPEED = 0.05  # rad/s, finger joints slower than this count as stalled
+STALL_STEPS = 20  # consecutive steps all fingers must be stalled
+HOLD_SQUEEZE = 0.10  # rad beyond the stall angles along the closing direction (~0.8 N*m)
+HOLD_STEPS = 100  # 0.2 s of gravity before the shake
+SHAKE_STEPS = 300  # 0.6 s
+SHAKE_TRANSLATION = 0.015  # m amplitude per axis
+SHAKE_ROTATION = np.deg2rad(8.0)  # rad amplitude per axis
+SHAKE_FREQUENCIES = (2.5, 3.75, 5.0)  # Hz, one per axis; peak acceleration ~0.4-1.5 g
+MAX_SLIP = 0.03  # m, object translation relative to the palm that counts as lost
+MAX_TURN = np.deg2rad(30.0)  # rad, object rotation relative to the palm that counts as lost
+GRAVITY = 9.81  # m/s^2, along world -z
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """Outcome of one trial. ``joints`` (20,) rad recorded when the fingers stalled."""
+
+    success: bool
+    outcome: str  # "held", "no_contact", "slipped", "dropped"
+    joints: np.ndarray
+    closing_steps: int
+    steps: int
+    contacts: int  # hand-object contacts after closing
+    displacement: float  # m, object translation relative to the palm (at the end)
+    rotation: float  # rad, object rotation relative to the palm (at the end)
+
+
+class GraspWorld:
+    """A compiled hand + one free object, and the trial protocol over it.
+
+    Args:
+        hand: the hand.
+        object_asset_xml, object_body_xml: the object as MJCF fragments; the body must be
+            named ``object`` and carry a free joint (see ``hgc.objects.mjcf``).
+        mass_scale: multiply the object's mass and inertia (robustness checks).
+    """
+
+    def __init__(self, hand: Hand, object_asset_xml: str, object_body_xml: str, mass_scale: float = 1.0) -> None:
+        self.hand = hand
+        xml = hand.mjcf_parts(pos=(0.0, 0.0, 0.5)).document(
+            "grasp_world", extra_worldbody=object_body_xml, extra_asset=object_asset_xml,
+            option=f'gravity="0 0 -{GRAVITY}"')
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        m = self.model
+        self.object_body = m.body("object").id
+        if mass_scale != 1.0:
+            m.body_mass[self.object_body] *= mass_scale
+            m.body_inertia[self.object_body] *= mass_scale
+        self.object_qpos = m.jnt_qposadr[m.body_jntadr[self.object_body]]
+        self.palm_body = m.body("palm").id
+        self.root_qpos = m.jnt_qposadr[m.joint("root").id]
+        self.finger_qpos = np.array([m.joint(n).qposadr[0] for n in hand.joint_names])
+        self.finger_dof = np.array([m.joint(n).dofadr[0] for n in hand.joint_names])
+        self.ctrl_index = np.array([m.actuator(n).id for n in hand.actuator_names])
+        self.hand_body = np.zeros(m.nbody, dtype=bool)
+        self.hand_body[[m.body(n).id for n in hand.link_names]] = True
+        self.weight = float(m.body_subtreemass[self.object_body]) * GRAVITY
+        lo, hi = m.actuator_ctrlrange[self.ctrl_index].T
+        self._ctrl_lo, self._ctrl_hi = lo, hi
+
+    # ------------------------------------------------------------------ helpers
+    def _set_palm(self, d: mujoco.MjData, R: np.ndarray, t: np.ndarray) -> None:
+        q = matrix_to_quat(R)
+        d.mocap_pos[0], d.mocap_quat[0] = t, q
+
+    def _contacts(self, d: mujoco.MjData) -> int:
+        if d.ncon == 0:
+            return 0
+        bodies = self.model.geom_bodyid[d.contact.geom[: d.ncon]]
+        obj = bodies == self.object_body
+        hand = self.hand_body[bodies]
+        return int(np.sum((obj[:, 0] & hand[:, 1]) | (obj[:, 1] & hand[:, 0])))
+
+    def _relative(self, d: mujoco.MjData) -> np.ndarray:
+        """(4, 4) object pose in the palm frame."""
+        Tp = np.eye(4)
+        Tp[:3, :3] = d.xmat[self.palm_body].reshape(3, 3)
+        Tp[:3, 3] = d.xpos[self.palm_body]
+        To = np.eye(4)
+        To[:3, :3] = d.xmat[self.object_body].reshape(3, 3)
+        To[:3, 3] = d.xpos[self.object_body]
+        return np.linalg.solve(Tp, To)
+
+    @staticmethod
+    def _moved(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+        dt = float(np.linalg.norm(a[:3, 3] - b[:3, 3]))
+        c = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1.0) / 2.0
+        return dt, float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+    # ------------------------------------------------------------------ protocol
+    def run(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int,
+            shake_axes: np.ndarray | None = None) -> TrialResult:
+        """One trial from a fresh state.
+
+        Args:
+            d: an MjData of this world's model (one per thread).
+            palm_pose: (4, 4) float, palm -> object frame (m).
+            type_index: grasp type 0-4.
+            shake_axes: (3, 3) float rotation whose columns are the shake axes (world);
+                identity (world x, y, z) by default.
+        """
+        m, hand = self.model, self.hand
+        gt = hand.grasp_type(type_index)
+        mujoco.mj_resetData(m, d)
+        R, t = palm_pose[:3, :3], palm_pose[:3, 3]
+        d.qpos[self.root_qpos:self.root_qpos + 3] = t
+        d.qpos[self.root_qpos + 3:self.root_qpos + 7] = matrix_to_quat(R)
+        d.qpos[self.finger_qpos] = gt.init
+        self._set_palm(d, R, t)
+        d.ctrl[self.ctrl_index] = hand.actuator_targets(gt.final)
+        d.xfrc_applied[self.object_body, 2] = self.weight  # cancel gravity while closing
+        mujoco.mj_forward(m, d)
+
+        # Close until all finger joints stall.
+        steps, still = 0, 0
+        while steps < CLOSE_MAX_STEPS:
+            mujoco.mj_step(m, d, nstep=CHUNK)
+            steps += CHUNK
+            slow = np.all(np.abs(d.qvel[self.finger_dof]) < STALL_SPEED)
+            still = still + CHUNK if slow else 0
+            if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
+                break
+        closing_steps = steps
+        joints = hand.couple(d.qpos[self.finger_qpos].copy())
+        contacts = self._contacts(d)
+        if contacts == 0:
+            return TrialResult(False, "no_contact", joints, closing_steps, steps, 0, 0.0, 0.0)
+
+        # Hold: gravity on, squeeze a little further along the closing direction.
+        direction = np.sign(hand.actuator_targets(gt.final - gt.init))
+        target = hand.actuator_targets(joints) + HOLD_SQUEEZE * direction
+        d.ctrl[self.ctrl_index] = np.clip(target, self._ctrl_lo, self._ctrl_hi)
+        d.xfrc_applied[self.object_body, 2] = 0.0
+        start = self._relative(d)
+        axes = np.eye(3) if shake_axes is None else np.asarray(shake_axes, dtype=float)
+        total = HOLD_STEPS + SHAKE_STEPS
+        k = 0
+        while k < total:
+            if k >= HOLD_STEPS:
+                s = (k - HOLD_STEPS) * m.opt.timestep
+                w = 2 * np.pi * np.asarray(SHAKE_FREQUENCIES)
+                # Envelope sin(pi s / T) starts and ends the shake at rest.
+                env = np.sin(np.pi * (k - HOLD_STEPS) / SHAKE_STEPS)
+                shift = axes @ (SHAKE_TRANSLATION * env * np.sin(w * s))
+                rotvec = axes @ (SHAKE_ROTATION * env * np.sin(w[::-1] * s))
+                angle = float(np.linalg.norm(rotvec))
+                dR = axis_angle_to_matrix(rotvec if angle > 0 else np.array([0.0, 0.0, 1.0]), angle)
+                self._set_palm(d, dR @ R, t + shift)
+            mujoco.mj_step(m, d, nstep=CHUNK)
+            k += CHUNK
+            steps += CHUNK
+            moved, turned = self._moved(start, self._relative(d))
+            if moved > MAX_SLIP or turned > MAX_TURN:
+                outcome = "dropped" if self._contacts(d) == 0 else "slipped"
+                return TrialResult(False, outcome, joints, closing_steps, steps, contacts, moved, turned)
+        moved, turned = self._moved(start, self._relative(d))
+        if self._contacts(d) == 0:
+            return TrialResult(False, "dropped", joints, closing_steps, steps, contacts, moved, turned)
+        return TrialResult(True, "held", joints, closing_steps, steps, contacts, moved, turned)
+
+    def run_many(self, palm_poses: np.ndarray, types: np.ndarray, threads: int = 1,
+                 shake_axes: np.ndarray | None = None) -> list[TrialResult]:
+        """Trials for (K, 4, 4) palm poses and (K,) types, over ``threads`` MjData."""
+        K = len(types)
+        datas = [mujoco.MjData(self.model) for _ in range(max(1, threads))]
+        if threads <= 1:
+            return [self.run(datas[0], palm_poses[i], int(types[i]), shake_axes) for i in range(K)]
+        parts = np.array_split(np.arange(K), len(datas))
+
+        def work(j: int) -> list[TrialResult]:
+            return [self.run(datas[j], palm_poses[i], int(types[i]), shake_axes) for i in parts[j]]
+
+        with ThreadPoolExecutor(len(datas)) as pool:
+            chunks = list(pool.map(work, range(len(datas))))
+        return [r for c in chunks for r in c]
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """(3, 3) uniformly random rotation (for other shake directions)."""
+    q = rng.normal(size=4)
+    return quat_to_matrix(q / np.linalg.norm(q))
