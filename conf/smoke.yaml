@@ -7,7 +7,7 @@ objects:
   families: [box, cylinder, mug, ball, torus, banana]
   test_fraction: 0.2
   decomposition: vhacd
-  max_convex_parts: 8
+  max_convex_parts: 12      # lets every smoke family keep its exact parts (no decomposition)
 grasps:
   points_per_object: 16
   depths: [0.03, 0.045]

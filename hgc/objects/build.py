@@ -1,0 +1,143 @@
+"""Build objects from their specs: shape, collision parts, object frame, mass properties.
+
+:func:`build_object` is pure (same spec and config -> the same record, to the byte once
+written); :func:`build_library` builds a whole plan into a store without any workflow
+engine (the Prefect flow ``flows.objects`` runs the same steps one task per object).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from hgc.config import Config, ObjectsConfig
+from hgc.io.objects import OBJ_DECIMALS, object_exists, read_object_meta, write_object, write_object_index
+from hgc.objects.decompose import DecompositionError, decompose
+from hgc.objects.families import make_family_shape
+from hgc.objects.importer import load_mesh_file
+from hgc.objects.plan import objects_config, plan_library
+from hgc.objects.record import IMPORTED_FAMILY, ObjectRecord, ObjectSpec
+from hgc.objects.shapes import MIN_PART_VOLUME, ShapeError
+from hgc.rng import make_rng
+
+DECOMPOSITION_FALLBACK_WARNING = "convex decomposition failed ({}); collision uses the convex hull"
+
+
+def _quantize(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """A copy with vertices rounded to the store's precision, so files round-trip exactly."""
+    return trimesh.Trimesh(np.round(np.asarray(mesh.vertices, dtype=float), OBJ_DECIMALS) + 0.0,
+                           np.asarray(mesh.faces, dtype=np.int64), process=False)
+
+
+def _check_solid(mesh: trimesh.Trimesh, what: str) -> None:
+    if not mesh.is_watertight or mesh.volume <= MIN_PART_VOLUME:
+        raise ShapeError(f"{what} is not a closed solid (watertight={mesh.is_watertight}, volume={mesh.volume:.3g})")
+
+
+def build_object(spec: ObjectSpec, cfg: Config | ObjectsConfig) -> ObjectRecord:
+    """Build one object in its object frame (origin at the centre of mass, metres, kg).
+
+    Procedural families draw their shape from ``make_rng(spec.seed, "shape")``; imported
+    objects are read from ``spec.source``. Collision parts are the family's exact parts
+    when it has them within ``objects.max_convex_parts``, else ``objects.decomposition``
+    of the mesh. Mass = ``objects.density`` x volume; inertia about the centre of mass.
+
+    Raises:
+        MeshImportError: an imported mesh cannot be used (names the file).
+        ShapeError: a procedural shape came out invalid (a bug: names the object).
+    """
+    ocfg = objects_config(cfg)
+    warnings: list[str] = []
+    if spec.family == IMPORTED_FAMILY:
+        if not spec.source:
+            raise ValueError(f"{spec.object_id}: an imported object needs a source file")
+        imported = load_mesh_file(spec.source, ocfg.import_units, ocfg.min_extent, ocfg.max_extent)
+        mesh, parts, params = imported.mesh, None, {"units": imported.units}
+        warnings += imported.warnings
+        solid = mesh if imported.watertight else mesh.convex_hull
+    else:
+        shape = make_family_shape(spec.family, make_rng(spec.seed, "shape"), ocfg)
+        mesh, parts, params = shape.mesh, shape.parts, shape.params
+        solid = mesh
+        _check_solid(mesh, f"{spec.object_id} mesh")
+    decomposition = "exact"
+    if parts is None or len(parts) > ocfg.max_convex_parts:
+        decomposition = ocfg.decomposition
+        try:
+            parts = decompose(mesh, ocfg.decomposition, ocfg.max_convex_parts, seed=spec.seed)
+        except DecompositionError as e:
+            warnings.append(DECOMPOSITION_FALLBACK_WARNING.format(e))
+            parts, decomposition = decompose(mesh, "hull", 1), "hull"
+    com = np.asarray(solid.center_mass, dtype=float)
+    solid_is_mesh = solid is mesh
+    mesh = _quantize(mesh.copy().apply_translation(-com))
+    parts = [_quantize(p.copy().apply_translation(-com)) for p in parts]
+    solid = mesh if solid_is_mesh else _quantize(solid.copy().apply_translation(-com))
+    for i, p in enumerate(parts):
+        _check_solid(p, f"{spec.object_id} convex part {i}")
+    props = solid.copy()
+    props.density = ocfg.density
+    return ObjectRecord(
+        object_id=spec.object_id, family=spec.family, split=spec.split, mesh=mesh, convex_parts=parts,
+        mass=float(props.mass), inertia=np.asarray(props.moment_inertia, dtype=float),
+        volume=float(solid.volume), extents=np.asarray(mesh.extents, dtype=float), seed=spec.seed,
+        source=spec.source, decomposition=decomposition, warnings=tuple(warnings),
+        params={**params, "density": ocfg.density},
+    )
+
+
+def build_to_store(spec: ObjectSpec, cfg: Config | ObjectsConfig, root: str | Path) -> dict[str, Any]:
+    """Build one object and write its folder atomically; returns its metadata."""
+    record = build_object(spec, cfg)
+    meta = record.meta()
+    write_object(root, spec.object_id, record.mesh, record.convex_parts, meta)
+    return meta
+
+
+@dataclass
+class LibraryBuild:
+    """What :func:`build_library` did."""
+
+    built: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    seconds_per_object: dict[str, float] = field(default_factory=dict)
+    metas: list[dict[str, Any]] = field(default_factory=list)
+
+
+def build_library(cfg: Config | ObjectsConfig, root: str | Path, seed: int,
+                  skip_existing: bool = True, progress: Callable[[str], None] | None = None) -> LibraryBuild:
+    """Build every planned object into ``root/objects/`` (sequentially) and write the index.
+
+    Args:
+        cfg: the full config or its objects section.
+        root: data directory.
+        seed: run seed (``run.seed``).
+        skip_existing: keep objects whose folder is complete instead of rebuilding them.
+        progress: called with one line per finished object ("k/N object_id ...").
+    """
+    t0 = time.perf_counter()
+    out = LibraryBuild()
+    specs = plan_library(cfg, seed)
+    for k, spec in enumerate(specs, 1):
+        if skip_existing and object_exists(root, spec.object_id):
+            out.skipped.append(spec.object_id)
+            out.metas.append(read_object_meta(root, spec.object_id))
+            continue
+        t = time.perf_counter()
+        meta = build_to_store(spec, cfg, root)
+        out.seconds_per_object[spec.object_id] = time.perf_counter() - t
+        out.built.append(spec.object_id)
+        out.metas.append(meta)
+        if progress is not None:
+            progress(f"{k}/{len(specs)} {spec.object_id} ({meta['num_parts']} parts, "
+                     f"{out.seconds_per_object[spec.object_id]:.2f} s)")
+    write_object_index(root)
+    out.seconds = time.perf_counter() - t0
+    return out

@@ -1,0 +1,113 @@
+"""What an object is: its plan entry (:class:`ObjectSpec`) and its built form (:class:`ObjectRecord`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import trimesh
+
+IMPORTED_FAMILY = "imported"  # family name of objects read from ``objects.import_dirs``
+SPLITS = ("train", "test")
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """One planned object.
+
+    Attributes:
+        object_id: folder-safe id, e.g. ``mug_001`` or ``ycb_003_cracker_box``.
+        family: a name in ``hgc.config.FAMILIES`` or ``"imported"``.
+        seed: 64-bit seed of this object's shape (``derive_seed(run seed, "objects", id)``).
+        split: "train" or "test".
+        source: the mesh file of an imported object, else None.
+    """
+
+    object_id: str
+    family: str
+    seed: int
+    split: str
+    source: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectRecord:
+    """A built object in its object frame: origin at the centre of mass, metres, kilograms.
+
+    Attributes:
+        object_id, family, split, seed, source: as in :class:`ObjectSpec`.
+        mesh: the visual and sampling surface (watertight unless ``warnings`` says otherwise).
+        convex_parts: closed convex meshes whose union is the collision shape (same frame).
+        mass: kg (density x volume).
+        inertia: (3, 3) float, kg m^2, about the centre of mass, object-frame axes.
+        volume: m^3.
+        extents: (3,) float, m, axis-aligned size in the object frame.
+        decomposition: "exact" (parts built with the shape) or the method that made them.
+        warnings: notes for the user (e.g. "not watertight: mass from the convex hull").
+        params: drawn shape parameters (procedural) or import details (units, scale).
+    Do not modify the meshes of a record returned by ``ObjectLibrary.get`` (it is cached):
+    copy them first.
+    """
+
+    object_id: str
+    family: str
+    split: str
+    mesh: trimesh.Trimesh
+    convex_parts: list[trimesh.Trimesh]
+    mass: float
+    inertia: np.ndarray
+    volume: float
+    extents: np.ndarray
+    seed: int
+    source: str | None = None
+    decomposition: str = "exact"
+    warnings: tuple[str, ...] = ()
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def num_parts(self) -> int:
+        return len(self.convex_parts)
+
+    def meta(self) -> dict[str, Any]:
+        """JSON-ready metadata (the content of ``meta.json``)."""
+        return {
+            "object_id": self.object_id,
+            "family": self.family,
+            "split": self.split,
+            "seed": int(self.seed),
+            "source": self.source,
+            "mass": float(self.mass),
+            "volume": float(self.volume),
+            "inertia": [[float(x) for x in row] for row in np.asarray(self.inertia)],
+            "extents": [float(x) for x in self.extents],
+            "num_parts": self.num_parts,
+            "num_faces": int(len(self.mesh.faces)),
+            "decomposition": self.decomposition,
+            "warnings": list(self.warnings),
+            "params": _plain(self.params),
+        }
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays -> Python floats/ints/lists, recursively (for JSON)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating | float):
+        return float(value)
+    return value
+
+
+def record_from_meta(meta: dict[str, Any], mesh: trimesh.Trimesh, parts: list[trimesh.Trimesh]) -> ObjectRecord:
+    """Rebuild a record from ``meta.json`` content and the meshes read next to it."""
+    return ObjectRecord(
+        object_id=meta["object_id"], family=meta["family"], split=meta["split"], mesh=mesh,
+        convex_parts=parts, mass=float(meta["mass"]), inertia=np.asarray(meta["inertia"], dtype=float),
+        volume=float(meta["volume"]), extents=np.asarray(meta["extents"], dtype=float), seed=int(meta["seed"]),
+        source=meta.get("source"), decomposition=meta.get("decomposition", "exact"),
+        warnings=tuple(meta.get("warnings", ())), params=dict(meta.get("params", {})),
+    )
