@@ -3,13 +3,15 @@
 World frame = object frame: the object starts at rest at the origin in its own frame, so a
 palm pose in the object frame is used as is. Protocol, per trial:
 
-1. **Place**: hand at the palm pose with the type's initial preset; the object floats (its
-   weight is cancelled by an applied force: gravity "off").
+1. **Place**: hand at the palm pose with the type's initial preset; the object floats
+   (gravity "off": the model has no gravity, weight is applied by hand below).
 2. **Close**: servo targets = the final preset; the fingers move until they reach it or
    stall on the object (all finger joints slower than ``STALL_SPEED`` for ``STALL_STEPS``).
    The joint angles at that moment are the grasp's ``joints``.
-3. **Hold**: gravity "on" (the cancelling force is removed); targets move ``HOLD_SQUEEZE``
-   further along the closing direction so the fingers press with a modest force.
+3. **Hold**: gravity "on": the object's weight is applied at its centre of mass along the
+   palm normal, pulling it out of the hand (the hardest direction, and the one a top-down
+   pick sees; an object merely resting on an upturned palm does not count). Targets move
+   ``HOLD_SQUEEZE`` further along the closing direction so the fingers press firmly.
 4. **Shake**: the wrist moves along three orthogonal axes and turns about them (sines of
    different frequencies, amplitude ``SHAKE_TRANSLATION`` / ``SHAKE_ROTATION``).
 5. **Success** if, at the end, the object moved less than ``MAX_SLIP`` / ``MAX_TURN``
@@ -37,15 +39,15 @@ CLOSE_MAX_STEPS = 250  # 0.5 s: the slowest finger reaches its final preset in ~
 CLOSE_MIN_STEPS = 40  # don't call a stall before the fingers had time to start moving
 STALL_SPEED = 0.05  # rad/s, finger joints slower than this count as stalled
 STALL_STEPS = 20  # consecutive steps all fingers must be stalled
-HOLD_SQUEEZE = 0.10  # rad beyond the stall angles along the closing direction (~0.8 N*m)
+HOLD_SQUEEZE = 0.15  # rad beyond the stall angles along the closing direction (~1 N*m, the force limit)
 HOLD_STEPS = 100  # 0.2 s of gravity before the shake
 SHAKE_STEPS = 300  # 0.6 s
 SHAKE_TRANSLATION = 0.015  # m amplitude per axis
 SHAKE_ROTATION = np.deg2rad(8.0)  # rad amplitude per axis
 SHAKE_FREQUENCIES = (2.5, 3.75, 5.0)  # Hz, one per axis; peak acceleration ~0.4-1.5 g
-MAX_SLIP = 0.03  # m, object translation relative to the palm that counts as lost
-MAX_TURN = np.deg2rad(30.0)  # rad, object rotation relative to the palm that counts as lost
-GRAVITY = 9.81  # m/s^2, along world -z
+MAX_SLIP = 0.015  # m, object translation relative to the palm that counts as lost
+MAX_TURN = np.deg2rad(15.0)  # rad, object rotation relative to the palm that counts as lost
+GRAVITY = 9.81  # m/s^2, magnitude of the applied weight
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,7 @@ class TrialResult:
     """Outcome of one trial. ``joints`` (20,) rad recorded when the fingers stalled."""
 
     success: bool
-    outcome: str  # "held", "no_contact", "slipped", "dropped"
+    outcome: str  # "held", "no_contact", "slipped", "dropped", "unstable"
     joints: np.ndarray
     closing_steps: int
     steps: int
@@ -76,7 +78,7 @@ class GraspWorld:
         self.hand = hand
         xml = hand.mjcf_parts(pos=(0.0, 0.0, 0.5)).document(
             "grasp_world", extra_worldbody=object_body_xml, extra_asset=object_asset_xml,
-            option=f'gravity="0 0 -{GRAVITY}"')
+            option='gravity="0 0 0"')
         self.model = mujoco.MjModel.from_xml_string(xml)
         m = self.model
         self.object_body = m.body("object").id
@@ -91,7 +93,7 @@ class GraspWorld:
         self.ctrl_index = np.array([m.actuator(n).id for n in hand.actuator_names])
         self.hand_body = np.zeros(m.nbody, dtype=bool)
         self.hand_body[[m.body(n).id for n in hand.link_names]] = True
-        self.weight = float(m.body_subtreemass[self.object_body]) * GRAVITY
+        self.weight = float(m.body_mass[self.object_body]) * GRAVITY  # after mass_scale
         lo, hi = m.actuator_ctrlrange[self.ctrl_index].T
         self._ctrl_lo, self._ctrl_hi = lo, hi
 
@@ -117,6 +119,11 @@ class GraspWorld:
         To[:3, :3] = d.xmat[self.object_body].reshape(3, 3)
         To[:3, 3] = d.xpos[self.object_body]
         return np.linalg.solve(Tp, To)
+
+    @staticmethod
+    def _unstable(d: mujoco.MjData) -> bool:
+        """MuJoCo hit a NaN/huge acceleration (it then resets the state: the trial is void)."""
+        return d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
 
     @staticmethod
     def _moved(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
@@ -145,7 +152,6 @@ class GraspWorld:
         d.qpos[self.finger_qpos] = gt.init
         self._set_palm(d, R, t)
         d.ctrl[self.ctrl_index] = hand.actuator_targets(gt.final)
-        d.xfrc_applied[self.object_body, 2] = self.weight  # cancel gravity while closing
         mujoco.mj_forward(m, d)
 
         # Close until all finger joints stall.
@@ -160,6 +166,8 @@ class GraspWorld:
         closing_steps = steps
         joints = hand.couple(d.qpos[self.finger_qpos].copy())
         contacts = self._contacts(d)
+        if self._unstable(d):
+            return TrialResult(False, "unstable", joints, closing_steps, steps, 0, 0.0, 0.0)
         if contacts == 0:
             return TrialResult(False, "no_contact", joints, closing_steps, steps, 0, 0.0, 0.0)
 
@@ -167,7 +175,7 @@ class GraspWorld:
         direction = np.sign(hand.actuator_targets(gt.final - gt.init))
         target = hand.actuator_targets(joints) + HOLD_SQUEEZE * direction
         d.ctrl[self.ctrl_index] = np.clip(target, self._ctrl_lo, self._ctrl_hi)
-        d.xfrc_applied[self.object_body, 2] = 0.0
+        d.xfrc_applied[self.object_body, :3] = self.weight * R[:, 2]  # weight, pulling out of the palm
         start = self._relative(d)
         axes = np.eye(3) if shake_axes is None else np.asarray(shake_axes, dtype=float)
         total = HOLD_STEPS + SHAKE_STEPS
@@ -186,6 +194,8 @@ class GraspWorld:
             mujoco.mj_step(m, d, nstep=CHUNK)
             k += CHUNK
             steps += CHUNK
+            if self._unstable(d):
+                return TrialResult(False, "unstable", joints, closing_steps, steps, contacts, 0.0, 0.0)
             moved, turned = self._moved(start, self._relative(d))
             if moved > MAX_SLIP or turned > MAX_TURN:
                 outcome = "dropped" if self._contacts(d) == 0 else "slipped"
