@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_to_matrix
+from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_multiply, quat_to_matrix
 from hgc.hand import Hand
 
 CHUNK = 10  # steps per Python check (20 ms of simulated time)
@@ -47,6 +47,7 @@ SHAKE_ROTATION = np.deg2rad(8.0)  # rad amplitude per axis
 SHAKE_FREQUENCIES = (2.5, 3.75, 5.0)  # Hz, one per axis; peak acceleration ~0.4-1.5 g
 MAX_SLIP = 0.015  # m, object translation relative to the palm that counts as lost
 MAX_TURN = np.deg2rad(15.0)  # rad, object rotation relative to the palm that counts as lost
+_CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])  # q * this = conjugate of a unit quaternion
 GRAVITY = 9.81  # m/s^2, magnitude of the applied weight
 
 
@@ -110,15 +111,12 @@ class GraspWorld:
         hand = self.hand_body[bodies]
         return int(np.sum((obj[:, 0] & hand[:, 1]) | (obj[:, 1] & hand[:, 0])))
 
-    def _relative(self, d: mujoco.MjData) -> np.ndarray:
-        """(4, 4) object pose in the palm frame."""
-        Tp = np.eye(4)
-        Tp[:3, :3] = d.xmat[self.palm_body].reshape(3, 3)
-        Tp[:3, 3] = d.xpos[self.palm_body]
-        To = np.eye(4)
-        To[:3, :3] = d.xmat[self.object_body].reshape(3, 3)
-        To[:3, 3] = d.xpos[self.object_body]
-        return np.linalg.solve(Tp, To)
+    def _relative(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Object pose in the palm frame: position (3,) m and quaternion (4,) [w, x, y, z]."""
+        pos = d.xmat[self.palm_body].reshape(3, 3).T @ (d.xpos[self.object_body] - d.xpos[self.palm_body])
+        qp = d.xquat[self.palm_body]
+        quat = quat_multiply(qp * _CONJUGATE, d.xquat[self.object_body])
+        return pos, quat
 
     @staticmethod
     def _unstable(d: mujoco.MjData) -> bool:
@@ -126,12 +124,12 @@ class GraspWorld:
         return d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
 
     @staticmethod
-    def _moved(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-        dt = float(np.linalg.norm(a[:3, 3] - b[:3, 3]))
-        c = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1.0) / 2.0
-        return dt, float(np.arccos(np.clip(c, -1.0, 1.0)))
+    def _moved(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+        """Translation (m) and rotation angle (rad) between two relative poses."""
+        dt = float(np.linalg.norm(a[0] - b[0]))
+        c = abs(float(np.dot(a[1], b[1])))
+        return dt, 2.0 * float(np.arccos(min(c, 1.0)))
 
-    # ------------------------------------------------------------------ protocol
     def run(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int,
             shake_axes: np.ndarray | None = None) -> TrialResult:
         """One trial from a fresh state.
@@ -177,20 +175,13 @@ class GraspWorld:
         d.ctrl[self.ctrl_index] = np.clip(target, self._ctrl_lo, self._ctrl_hi)
         d.xfrc_applied[self.object_body, :3] = self.weight * R[:, 2]  # weight, pulling out of the palm
         start = self._relative(d)
-        axes = np.eye(3) if shake_axes is None else np.asarray(shake_axes, dtype=float)
+        shake_pos, shake_quat = shake_trajectory(R, t, shake_axes, m.opt.timestep)
         total = HOLD_STEPS + SHAKE_STEPS
         k = 0
         while k < total:
             if k >= HOLD_STEPS:
-                s = (k - HOLD_STEPS) * m.opt.timestep
-                w = 2 * np.pi * np.asarray(SHAKE_FREQUENCIES)
-                # Envelope sin(pi s / T) starts and ends the shake at rest.
-                env = np.sin(np.pi * (k - HOLD_STEPS) / SHAKE_STEPS)
-                shift = axes @ (SHAKE_TRANSLATION * env * np.sin(w * s))
-                rotvec = axes @ (SHAKE_ROTATION * env * np.sin(w[::-1] * s))
-                angle = float(np.linalg.norm(rotvec))
-                dR = axis_angle_to_matrix(rotvec if angle > 0 else np.array([0.0, 0.0, 1.0]), angle)
-                self._set_palm(d, dR @ R, t + shift)
+                j = (k - HOLD_STEPS) // CHUNK
+                d.mocap_pos[0], d.mocap_quat[0] = shake_pos[j], shake_quat[j]
             mujoco.mj_step(m, d, nstep=CHUNK)
             k += CHUNK
             steps += CHUNK
@@ -220,6 +211,29 @@ class GraspWorld:
         with ThreadPoolExecutor(len(datas)) as pool:
             chunks = list(pool.map(work, range(len(datas))))
         return [r for c in chunks for r in c]
+
+
+def shake_trajectory(R: np.ndarray, t: np.ndarray, shake_axes: np.ndarray | None,
+                     timestep: float) -> tuple[np.ndarray, np.ndarray]:
+    """Wrist targets for each shake chunk.
+
+    Args:
+        R: (3, 3), t: (3,) the palm pose the shake starts from (world).
+        shake_axes: (3, 3) rotation whose columns are the shake axes, or None for world x, y, z.
+    Returns:
+        positions (S, 3) m and quaternions (S, 4) [w, x, y, z], one per ``CHUNK`` steps.
+    """
+    axes = np.eye(3) if shake_axes is None else np.asarray(shake_axes, dtype=float)
+    k = np.arange(0, SHAKE_STEPS, CHUNK)
+    s = k[:, None] * timestep
+    w = 2 * np.pi * np.asarray(SHAKE_FREQUENCIES)
+    env = np.sin(np.pi * k / SHAKE_STEPS)[:, None]  # starts and ends the shake at rest
+    shift = (SHAKE_TRANSLATION * env * np.sin(w * s)) @ axes.T
+    rotvec = (SHAKE_ROTATION * env * np.sin(w[::-1] * s)) @ axes.T
+    angle = np.linalg.norm(rotvec, axis=1)
+    axis = np.where(angle[:, None] > 0, rotvec, [0.0, 0.0, 1.0])
+    dR = axis_angle_to_matrix(axis, angle)
+    return t + shift, matrix_to_quat(dR @ R)
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
