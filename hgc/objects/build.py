@@ -18,7 +18,7 @@ import trimesh
 
 from hgc.config import Config, ObjectsConfig
 from hgc.io.objects import OBJ_DECIMALS, object_exists, read_object_meta, write_object, write_object_index
-from hgc.objects.decompose import DecompositionError, decompose
+from hgc.objects.decompose import DecompositionError, decompose, is_nearly_convex
 from hgc.objects.families import make_family_shape
 from hgc.objects.importer import load_mesh_file
 from hgc.objects.plan import objects_config, plan_library
@@ -68,9 +68,9 @@ def build_object(spec: ObjectSpec, cfg: Config | ObjectsConfig) -> ObjectRecord:
         _check_solid(mesh, f"{spec.object_id} mesh")
     decomposition = "exact"
     if parts is None or len(parts) > ocfg.max_convex_parts:
-        decomposition = ocfg.decomposition
+        decomposition = "hull" if is_nearly_convex(mesh) else ocfg.decomposition
         try:
-            parts = decompose(mesh, ocfg.decomposition, ocfg.max_convex_parts, seed=spec.seed)
+            parts = decompose(mesh, decomposition, ocfg.max_convex_parts, seed=spec.seed)
         except DecompositionError as e:
             warnings.append(DECOMPOSITION_FALLBACK_WARNING.format(e))
             parts, decomposition = decompose(mesh, "hull", 1), "hull"

@@ -63,7 +63,8 @@ def _coacd(mesh: trimesh.Trimesh, max_parts: int, seed: int) -> list[np.ndarray]
     return [np.asarray(v, dtype=float) for v, _f in out]
 
 
-def _nearly_convex(mesh: trimesh.Trimesh) -> bool:
+def is_nearly_convex(mesh: trimesh.Trimesh) -> bool:
+    """Closed and within NEARLY_CONVEX of its convex hull's volume."""
     if not mesh.is_watertight or mesh.volume <= 0:
         return False
     return bool(mesh.convex_hull.volume <= (1.0 + NEARLY_CONVEX) * mesh.volume)
@@ -86,9 +87,12 @@ def decompose(mesh: trimesh.Trimesh, method: str, max_parts: int, seed: int = 0)
     """
     if method not in METHODS:
         raise ValueError(f"objects.decomposition: unknown method {method!r}; known: {', '.join(METHODS)}")
-    if method == "hull" or max_parts == 1 or _nearly_convex(mesh):
+    if method == "hull" or max_parts == 1 or is_nearly_convex(mesh):
         return [hull(mesh.vertices)]
-    pieces = _vhacd(mesh, max_parts) if method == "vhacd" else _coacd(mesh, max_parts, seed)
+    try:
+        pieces = _vhacd(mesh, max_parts) if method == "vhacd" else _coacd(mesh, max_parts, seed)
+    except Exception as e:  # noqa: BLE001 - library errors (bad input meshes) become one error type
+        raise DecompositionError(f"{method} failed: {type(e).__name__}: {e}") from e
     parts = _hulls(pieces)
     if not parts:
         raise DecompositionError(f"{method} returned no convex part with volume > {MIN_PART_VOLUME} m^3")

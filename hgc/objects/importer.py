@@ -139,7 +139,7 @@ def _read(path: Path) -> trimesh.Trimesh:
     v = np.asarray(loaded.vertices, dtype=float)
     f = np.asarray(loaded.faces, dtype=np.int64)
     if len(v) == 0 or len(f) == 0:
-        raise MeshImportError(f"{path}: mesh has no faces")
+        raise MeshImportError(f"{path}: mesh has no faces (empty, or not a valid {path.suffix} file)")
     if not np.isfinite(v).all():
         raise MeshImportError(f"{path}: mesh has non-finite vertex coordinates")
     return trimesh.Trimesh(v, f, process=True)  # process merges exactly duplicated vertices

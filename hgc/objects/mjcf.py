@@ -17,6 +17,10 @@ from hgc.objects.record import ObjectRecord
 
 CONDIM = 4  # sliding + torsional friction: what grasp trials need to resist twisting
 FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling (MuJoCo's defaults for the last two)
+# Collision bits (the hand uses contype=1, conaffinity=2, see hgc.hand.mjcf): with 2/3 an object
+# touches the hand, other objects and a default plane (1/1), and hand links skip each other.
+CONTYPE = 2
+CONAFFINITY = 3
 COLLISION_GROUP = 3  # geom group of collision parts (hidden in the viewer by default)
 VISUAL_GROUP = 1  # geom group of the optional visual mesh
 
@@ -33,7 +37,8 @@ def _mesh_asset(name: str, mesh: trimesh.Trimesh) -> str:
 def object_mjcf(record: ObjectRecord, name: str, pos: Sequence[float] = (0.0, 0.0, 0.0),
                 quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0), free: bool = True,
                 friction: Sequence[float] = FRICTION, condim: int = CONDIM,
-                rgba: Sequence[float] = (0.8, 0.6, 0.4, 1.0), visual: bool = False) -> tuple[str, str]:
+                rgba: Sequence[float] = (0.8, 0.6, 0.4, 1.0), visual: bool = False,
+                contype: int = CONTYPE, conaffinity: int = CONAFFINITY) -> tuple[str, str]:
     """MJCF asset and body XML for an object.
 
     Args:
@@ -46,6 +51,7 @@ def object_mjcf(record: ObjectRecord, name: str, pos: Sequence[float] = (0.0, 0.
         condim: contact dimensionality of the parts.
         rgba: (4,) float colour of the parts (and of the visual mesh).
         visual: also add the visual mesh as a non-colliding geom in group 1 (for rendering).
+        contype, conaffinity: collision bits of the parts.
     Returns:
         (asset_xml, body_xml) strings.
     """
@@ -56,7 +62,8 @@ def object_mjcf(record: ObjectRecord, name: str, pos: Sequence[float] = (0.0, 0.
     if free:
         body.append(f'  <freejoint name="{name}_free"/>')
     body.append(f'  <inertial pos="0 0 0" mass="{record.mass:.9g}" fullinertia="{_nums(full)}"/>')
-    common = f'condim="{condim}" friction="{_nums(friction)}" rgba="{_nums(rgba)}"'
+    common = (f'condim="{condim}" friction="{_nums(friction)}" contype="{contype}" conaffinity="{conaffinity}" '
+              f'rgba="{_nums(rgba)}"')
     for i in range(len(record.convex_parts)):
         body.append(f'  <geom name="{name}_part{i:03d}" type="mesh" mesh="{name}_part{i:03d}" {common} '
                     f'group="{COLLISION_GROUP}"/>')
