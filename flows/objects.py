@@ -3,6 +3,7 @@
 One Prefect task per object (``hgc.objects.build_to_store``) under a thread pool of
 ``run.workers``; objects whose folder is complete are skipped, so a killed run resumes.
 Writes ``<data-dir>/objects/`` and its ``index.parquet`` and prints a summary table.
+The objects stage logs nothing to MLflow; ``--tracking-uri`` is accepted for a uniform CLI.
 """
 
 from __future__ import annotations
@@ -19,11 +20,22 @@ from prefect.task_runners import ThreadPoolTaskRunner
 from flows.cli import StageArgs, make_parser, run_main
 from hgc.config import ObjectsConfig
 from hgc.io import object_exists, read_object_meta, remove_stale_temp, write_object_index
-from hgc.objects import ObjectSpec, build_to_store, plan_library
+from hgc.objects import MeshImportError, ObjectSpec, build_to_store, plan_library
 from hgc.objects.summary import summary_table
 
 
-@task(retries=1, cache_policy=NONE, task_run_name="build-{spec.object_id}")
+def _worth_retrying(task, task_run, state) -> bool:
+    """A bad input mesh fails the same way every time; anything else gets its one retry."""
+    try:
+        state.result()
+    except MeshImportError:
+        return False
+    except Exception:  # noqa: BLE001 - any other failure may be transient
+        return True
+    return True
+
+
+@task(retries=1, retry_condition_fn=_worth_retrying, cache_policy=NONE, task_run_name="build-{spec.object_id}")
 def build_object_task(spec: ObjectSpec, cfg: ObjectsConfig, data_dir: str) -> dict:
     return build_to_store(spec, cfg, data_dir)
 
