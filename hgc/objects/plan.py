@@ -49,7 +49,7 @@ def plan_library(cfg: Config | ObjectsConfig, seed: int) -> list[ObjectSpec]:
         ValueError: two objects would get the same id (names both sources).
     """
     ocfg = objects_config(cfg)
-    fams = ocfg.families
+    fams = tuple(dict.fromkeys(ocfg.families))  # a family listed twice would repeat ids
     groups: dict[str, list[str]] = {}
     for k in range(ocfg.num_objects):
         fam = fams[k % len(fams)]
