@@ -31,8 +31,8 @@ def synthesize_task(data_dir: str, object_id: str, cfg: Config) -> dict:
                              log=logger.info)
 
 
-@flow(name="hgc-grasps", log_prints=True)
-def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "train") -> list[dict]:
+@flow(name="hgc-grasps")
+def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict:
     """Simulate grasps for every object of ``split`` ("train", "test" or "all")."""
     logger = get_run_logger()
     library = ObjectLibrary(data_dir)
@@ -48,22 +48,26 @@ def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "train") -> li
     hand = load_hand(cfg.hand.name)
     rows = success_table(data_dir, ids, hand.type_names)
     columns = ["object_id", "trials", "colliding", "success", *hand.type_names]
-    print(format_table(rows, columns))
-    print(f"grasps: {len(todo)} objects simulated in {time.perf_counter() - start:.1f} s")
+    seconds = time.perf_counter() - start
     create_markdown_artifact(markdown_table(rows, columns), key="grasp-success",
-                             description="Grasp success rate per object and type")
-    return rows
+                             description="Grasp success rate (%) per object and type")
+    return {"table": format_table(rows, columns), "objects": len(ids), "simulated": len(todo),
+            "skipped": len(ids) - len(todo), "seconds": seconds}
 
 
 def main(args: StageArgs) -> None:
+    ObjectLibrary(args.data_dir)  # fail before the flow starts if there is no library
     runner = ThreadPoolTaskRunner(max_workers=args.config.run.workers)
-    grasps_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), args.extra.split)
+    out = grasps_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), args.extra.split)
+    print(out["table"])
+    print(f"grasps: {out['objects']} objects, {out['simulated']} simulated now, {out['skipped']} already done, "
+          f"{out['seconds']:.1f} s")
 
 
 def build_parser():
     p = make_parser("flows.grasps", "Simulate single-object grasps in MuJoCo (Prefect flow).")
-    p.add_argument("--split", default="train", choices=["train", "test", "all"],
-                   help="which objects of the library (default: train)")
+    p.add_argument("--split", default="all", choices=["train", "test", "all"],
+                   help="which objects of the library (default: all; test objects serve the oracle baseline)")
     return p
 
 

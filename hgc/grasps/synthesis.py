@@ -13,7 +13,7 @@ import numpy as np
 from hgc.config import GraspsConfig
 from hgc.grasps.candidates import GraspCandidates, collision_free, sample_candidates
 from hgc.hand import Hand
-from hgc.io.grasps import finished_chunks, read_object_stats, trials_table, write_trials
+from hgc.io.grasps import finished_chunks, read_object_stats, remove_partial_writes, trials_table, write_trials
 from hgc.objects.collision import fcl_objects
 from hgc.objects.mjcf import object_mjcf
 from hgc.rng import make_rng
@@ -119,6 +119,7 @@ def synthesize_object(root, hand: Hand, record, cfg: GraspsConfig, seed: int, th
 
     Returns the plan's counts plus ``success`` (successful trials written by this call).
     """
+    remove_partial_writes(root, record.object_id)
     plan = plan_trials(hand, record, cfg, seed)
     stats = {**plan.stats(), "chunks": plan.num_chunks}
     done = finished_chunks(root, record.object_id)

@@ -81,6 +81,15 @@ def write_trials(root: str | Path, object_id: str, chunk: int, table: pa.Table, 
     return final
 
 
+def remove_partial_writes(root: str | Path, object_id: str) -> int:
+    """Delete temporary files a killed writer left in the object's folder; returns how many."""
+    d = object_dir(root, object_id)
+    stale = list(d.glob(".tmp-*.parquet")) if d.is_dir() else []
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return len(stale)
+
+
 def finished_chunks(root: str | Path, object_id: str) -> set[int]:
     """Chunks of ``object_id`` already on disk."""
     d = object_dir(root, object_id)

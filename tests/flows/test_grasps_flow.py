@@ -1,0 +1,79 @@
+"""``python -m flows.grasps`` end to end: contract, resume after a kill, skip when done."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from hgc.config import load_config
+from hgc.io.grasps import GRASPS_DIR, grasp_object_ids, read_object_grasps
+from hgc.objects import ObjectLibrary, build_library
+
+TIMEOUT_S = 300
+
+
+def _flow(repo_root, data_dir, *extra):
+    return [sys.executable, "-m", "flows.grasps", "--config", "conf/smoke.yaml", "--data-dir", str(data_dir), *extra]
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory, repo_root):
+    root = tmp_path_factory.mktemp("lib")
+    build_library(load_config(repo_root / "conf" / "smoke.yaml"), root, seed=0)
+    return root
+
+
+def test_killed_run_resumes_without_half_parts(repo_root, library):
+    proc = subprocess.Popen(_flow(repo_root, library), cwd=repo_root, env=dict(os.environ),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
+    base = library / GRASPS_DIR
+    deadline = time.time() + TIMEOUT_S
+    while time.time() < deadline and not list(base.glob("*/part-*.parquet")):
+        assert proc.poll() is None, proc.stdout.read().decode()[-2000:]
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)  # the whole process group, mid-run
+    proc.wait()
+    parts = list(base.glob("*/part-*.parquet"))
+    assert parts, "no part written before the kill"
+    for p in parts:  # every part on disk is complete and readable
+        assert pq.read_table(p).num_rows > 0
+
+    done = subprocess.run(_flow(repo_root, library), cwd=repo_root, env=dict(os.environ), capture_output=True,
+                          text=True, timeout=TIMEOUT_S)
+    assert done.returncode == 0, done.stderr[-3000:]
+    lib = ObjectLibrary(library)
+    assert grasp_object_ids(library) == lib.ids()
+    assert not list(base.glob("*/.tmp-*"))
+    smoke = load_config(repo_root / "conf" / "smoke.yaml").grasps
+    for oid in lib.ids():
+        t = read_object_grasps(library, oid)
+        assert 0 < t.num_rows <= smoke.max_trials_per_object
+        assert len(set(zip(t["point_id"].to_pylist(), t["type"].to_pylist(), t["depth"].to_pylist(),
+                           t["angle"].to_pylist(), strict=True))) == t.num_rows  # no trial stored twice
+        q = np.asarray(t["quaternion"].to_pylist())
+        np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-6)
+    assert "success" in done.stdout and "medium_wrap" in done.stdout  # the summary table
+
+    contract = subprocess.run([sys.executable, str(repo_root.parent / "shared" / "checks" / "contract.py"), "grasps",
+                               str(library)], cwd=repo_root, capture_output=True, text=True)
+    if (repo_root.parent / "shared" / "checks" / "contract.py").is_file():
+        assert contract.returncode == 0, contract.stderr[-2000:]
+
+    again = subprocess.run(_flow(repo_root, library), cwd=repo_root, env=dict(os.environ), capture_output=True,
+                           text=True, timeout=TIMEOUT_S)
+    assert again.returncode == 0
+    assert f"{len(lib.ids())} objects, 0 simulated now" in again.stdout
+
+
+def test_missing_library_fails_with_one_line(repo_root, tmp_path):
+    r = subprocess.run(_flow(repo_root, tmp_path), cwd=repo_root, env=dict(os.environ), capture_output=True,
+                       text=True, timeout=TIMEOUT_S)
+    assert r.returncode != 0
+    assert len(r.stderr.strip().splitlines()) == 1 and "flows.objects" in r.stderr
