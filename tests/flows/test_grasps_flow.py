@@ -16,6 +16,8 @@ from hgc.config import load_config
 from hgc.io.grasps import GRASPS_DIR, grasp_object_ids, read_object_grasps
 from hgc.objects import ObjectLibrary, build_library
 
+pytestmark = pytest.mark.usefixtures("prefect_api")  # one real local Prefect server per session
+
 TIMEOUT_S = 300
 
 

@@ -6,7 +6,11 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from hgc.objects import ObjectLibrary
+
+pytestmark = pytest.mark.usefixtures("prefect_api")  # one real local Prefect server per session
 
 FLOW_TIMEOUT_S = 180
 
