@@ -14,6 +14,7 @@ objects:
   density: 500.0
   decomposition: vhacd     # used for imported meshes and families without exact parts
   max_convex_parts: 12
+  max_hull_vertices: 128    # per part: keeps contacts cheap for round objects
   import_dirs: []
   import_units: auto
   import_split: auto

@@ -92,6 +92,7 @@ class ObjectsConfig:
     density: float = 500.0  # kg/m^3, household objects are mostly light plastics and wood
     decomposition: Literal["coacd", "vhacd", "hull"] = "vhacd"
     max_convex_parts: int = 12  # upper bound on convex collision parts per object
+    max_hull_vertices: int = 128  # per convex part; contact/FCL cost grows with it (1 mm error on a 4 cm ball)
     import_dirs: tuple[str, ...] = ()  # folders of .obj/.stl/.ply meshes to add to the library
     import_units: Literal["auto", "m", "cm", "mm"] = "auto"
     import_split: Literal["train", "test", "auto"] = "auto"  # auto: test_fraction of them
@@ -107,6 +108,7 @@ class ObjectsConfig:
         _require(self.max_extent <= 1.0, "objects.max_extent", "must be <= 1.0 m")
         _require(self.density > 0, "objects.density", "must be > 0")
         _require(1 <= self.max_convex_parts <= 64, "objects.max_convex_parts", "must be in [1, 64]")
+        _require(8 <= self.max_hull_vertices <= 4096, "objects.max_hull_vertices", "must be in [8, 4096]")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import trimesh
 
 from hgc.config import Config, ObjectsConfig
 from hgc.io.objects import OBJ_DECIMALS, object_exists, read_object_meta, write_object, write_object_index
-from hgc.objects.decompose import DecompositionError, decompose, is_nearly_convex
+from hgc.objects.decompose import DecompositionError, cap_hull_vertices, decompose, is_nearly_convex
 from hgc.objects.families import make_family_shape
 from hgc.objects.importer import load_mesh_file
 from hgc.objects.plan import objects_config, plan_library
@@ -74,6 +74,7 @@ def build_object(spec: ObjectSpec, cfg: Config | ObjectsConfig) -> ObjectRecord:
         except DecompositionError as e:
             warnings.append(DECOMPOSITION_FALLBACK_WARNING.format(e))
             parts, decomposition = decompose(mesh, "hull", 1), "hull"
+    parts = [cap_hull_vertices(p, ocfg.max_hull_vertices) for p in parts]
     com = np.asarray(solid.center_mass, dtype=float)
     solid_is_mesh = solid is mesh
     mesh = _quantize(mesh.copy().apply_translation(-com))

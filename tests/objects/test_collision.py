@@ -42,3 +42,18 @@ def test_parts_follow_the_pose(library):
     objs = fcl_objects(rec, T)
     assert len(objs) == rec.num_parts
     assert np.allclose(objs[0].getTranslation(), [1.0, 2.0, 3.0])
+
+
+def test_hull_vertex_cap_is_a_close_inner_approximation():
+    import trimesh
+
+    from hgc.objects.decompose import cap_hull_vertices
+
+    ball = trimesh.creation.icosphere(3, radius=0.04)
+    capped = cap_hull_vertices(ball, 128)
+    assert len(capped.vertices) <= 128 and capped.is_watertight
+    assert capped.volume <= ball.volume and capped.volume > 0.95 * ball.volume
+    outside = -trimesh.proximity.signed_distance(capped, ball.vertices)
+    assert outside.max() < 0.0015  # m: no original vertex is more than 1.5 mm outside the capped part
+    box = trimesh.creation.box((0.1, 0.05, 0.02))
+    assert cap_hull_vertices(box, 96) is box  # small parts are kept as they are
