@@ -23,5 +23,29 @@ grasps:
   depths: [0.015, 0.03, 0.045]
   angles: 6
   types: [0, 1, 2, 3, 4]
-  max_trials_per_object: 3000   # of ~23k candidates, after the FCL pre-filter
+  max_trials_per_object: 2000   # of ~23k candidates, after the FCL pre-filter
   trials_per_chunk: 500
+scenes:
+  train_scenes: 40
+  test_scenes: 10
+  scenes_per_batch: 5
+  objects_per_scene: 10
+  layout: dense
+  table_half_extent: 0.4
+  drop_height: [0.1, 0.35]
+  max_settle_time: 4.0
+  settle_speed: 0.01
+  max_resamples: 5
+  num_views: 4
+  width: 640
+  height: 480
+  fovy: 45.0
+  camera_distance: [0.7, 1.0]
+  camera_elevation: [35.0, 75.0]
+  depth_noise: 0.001
+  renderer: auto
+  points_per_view: 20000
+  workspace: 0.5
+  label_radius: 0.005
+  table_negative_rate: 0.05
+  label_points_per_object: 0

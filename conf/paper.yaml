@@ -15,3 +15,10 @@ grasps:
   types: [0, 1, 2, 3, 4]
   max_trials_per_object: 0
   trials_per_chunk: 2000
+scenes:
+  train_scenes: 5000       # paper: 5,000 scenes x 4 views = 20,000 views
+  test_scenes: 100         # paper's evaluation: 100 scenes of 10 novel objects
+  scenes_per_batch: 25
+  objects_per_scene: 10
+  num_views: 4
+  points_per_view: 20000

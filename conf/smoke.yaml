@@ -15,3 +15,12 @@ grasps:
   types: [0, 1, 2, 3, 4]
   max_trials_per_object: 200
   trials_per_chunk: 100
+scenes:
+  train_scenes: 2
+  test_scenes: 1
+  scenes_per_batch: 1
+  objects_per_scene: 4
+  num_views: 2
+  width: 160
+  height: 120
+  points_per_view: 2000

@@ -25,6 +25,7 @@ __all__ = [
     "HandConfig",
     "ObjectsConfig",
     "GraspsConfig",
+    "ScenesConfig",
     "Config",
     "load_config",
     "apply_override",
@@ -135,6 +136,55 @@ class GraspsConfig:
 
 
 @dataclass(frozen=True)
+class ScenesConfig:
+    """Cluttered scenes: drop, depth views, point-wise labels (paper, section IV-B)."""
+
+    train_scenes: int = 40  # scenes from the train split of the library
+    test_scenes: int = 10  # scenes from the test (novel) split, for evaluation
+    scenes_per_batch: int = 5  # scenes per task and per stored shard (the unit lost if killed)
+    objects_per_scene: int = 10
+    layout: Literal["dense", "structured"] = "dense"  # pile near the centre, or spread on a grid
+    table_half_extent: float = 0.4  # m, half side of the square table top
+    drop_height: tuple[float, float] = (0.1, 0.35)  # m above the table, dense layout
+    max_settle_time: float = 4.0  # s of free fall before a scene counts as not settled
+    settle_speed: float = 0.01  # m/s and rad/s: every object below both counts as at rest
+    max_resamples: int = 5  # new draws for a scene that leaves the table or does not settle
+    num_views: int = 4
+    width: int = 640  # px
+    height: int = 480  # px
+    fovy: float = 45.0  # deg, vertical field of view
+    camera_distance: tuple[float, float] = (0.7, 1.0)  # m from the table centre
+    camera_elevation: tuple[float, float] = (35.0, 75.0)  # deg above the table plane
+    depth_noise: float = 0.001  # m, std of Gaussian depth noise (0 = exact depth)
+    renderer: Literal["auto", "gl", "raycast"] = "auto"  # auto: OpenGL if it works, else ray casting
+    points_per_view: int = 20000
+    workspace: float = 0.5  # m, half side of the crop cube around the table centre (paper: 1 m cube)
+    label_radius: float = 0.005  # m, KD-tree radius for broadcasting labels (paper: 5 mm)
+    table_negative_rate: float = 0.05  # share of table points sampled as labelled negatives (paper: 0.05)
+    label_points_per_object: int = 0  # 0: use the grasp store's surface points as they are
+
+    def __post_init__(self) -> None:
+        _require(self.train_scenes >= 0 and self.test_scenes >= 0, "scenes.train_scenes", "scene counts must be >= 0")
+        _require(self.scenes_per_batch >= 1, "scenes.scenes_per_batch", "must be >= 1")
+        _require(1 <= self.objects_per_scene <= 30, "scenes.objects_per_scene", "must be in [1, 30]")
+        _require(self.table_half_extent > 0.1, "scenes.table_half_extent", "must be > 0.1 m")
+        _require(0 < self.drop_height[0] < self.drop_height[1], "scenes.drop_height", "must be [low, high] with 0 < low < high")
+        _require(self.max_settle_time > 0 and self.settle_speed > 0, "scenes.max_settle_time", "settle limits must be > 0")
+        _require(self.num_views >= 1, "scenes.num_views", "must be >= 1")
+        _require(self.width >= 16 and self.height >= 16, "scenes.width", "image must be at least 16x16 px")
+        _require(1.0 < self.fovy < 150.0, "scenes.fovy", "must be in (1, 150) degrees")
+        _require(0 < self.camera_distance[0] <= self.camera_distance[1], "scenes.camera_distance",
+                 "must be [near, far] with 0 < near <= far")
+        _require(0 < self.camera_elevation[0] <= self.camera_elevation[1] <= 90, "scenes.camera_elevation",
+                 "must be [low, high] degrees within (0, 90]")
+        _require(self.depth_noise >= 0, "scenes.depth_noise", "must be >= 0")
+        _require(self.points_per_view >= 1, "scenes.points_per_view", "must be >= 1")
+        _require(self.workspace > 0, "scenes.workspace", "must be > 0")
+        _require(self.label_radius > 0, "scenes.label_radius", "must be > 0")
+        _require(0 <= self.table_negative_rate <= 1, "scenes.table_negative_rate", "must be in [0, 1]")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole pipeline's settings, one section per stage."""
 
@@ -142,6 +192,7 @@ class Config:
     hand: HandConfig = field(default_factory=HandConfig)
     objects: ObjectsConfig = field(default_factory=ObjectsConfig)
     grasps: GraspsConfig = field(default_factory=GraspsConfig)
+    scenes: ScenesConfig = field(default_factory=ScenesConfig)
 
     def to_dict(self) -> dict[str, Any]:
         return _to_plain(self)
@@ -169,10 +220,13 @@ def _coerce(value: Any, hint: Any, key: str) -> Any:
         _require(value in choices, key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
         return value
     if origin is tuple:
-        (item_hint, _ellipsis) = typing.get_args(hint)
+        args = typing.get_args(hint)
         if not isinstance(value, list | tuple):
             value = [value]
-        return tuple(_coerce(v, item_hint, f"{key}[{i}]") for i, v in enumerate(value))
+        if args[-1] is Ellipsis:  # tuple[T, ...]: any length
+            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        _require(len(value) == len(args), key, f"expected {len(args)} values, got {len(value)}")
+        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
     if origin in (typing.Union, types.UnionType):
         args = typing.get_args(hint)
         if value is None and type(None) in args:

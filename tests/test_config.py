@@ -64,3 +64,11 @@ def test_hgc_never_imports_prefect(repo_root):
             "assert not bad, f'hgc imports prefect: {bad[:3]}'\n")
     r = subprocess.run([sys.executable, "-c", code], cwd=repo_root, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+def test_fixed_length_pairs_are_checked():
+    assert load_config(None, ["scenes.camera_distance=[0.5, 0.9]"]).scenes.camera_distance == (0.5, 0.9)
+    with pytest.raises(ConfigError, match=r"^scenes.camera_distance: expected 2 values"):
+        load_config(None, ["scenes.camera_distance=[0.5, 0.9, 1.0]"])
+    with pytest.raises(ConfigError, match=r"^scenes.drop_height"):
+        load_config(None, ["scenes.drop_height=[0.3, 0.1]"])
