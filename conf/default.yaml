@@ -34,7 +34,7 @@ scenes:
   table_half_extent: 0.4
   drop_height: [0.1, 0.35]
   max_settle_time: 4.0
-  settle_speed: 0.01
+  settle_speed: 0.02
   max_resamples: 5
   num_views: 4
   width: 640

@@ -147,7 +147,7 @@ class ScenesConfig:
     table_half_extent: float = 0.4  # m, half side of the square table top
     drop_height: tuple[float, float] = (0.1, 0.35)  # m above the table, dense layout
     max_settle_time: float = 4.0  # s of free fall before a scene counts as not settled
-    settle_speed: float = 0.01  # m/s and rad/s: every object below both counts as at rest
+    settle_speed: float = 0.02  # m/s and rad/s: every object below both counts as at rest
     max_resamples: int = 5  # new draws for a scene that leaves the table or does not settle
     num_views: int = 4
     width: int = 640  # px

@@ -152,16 +152,7 @@ class GraspWorld:
         d.ctrl[self.ctrl_index] = hand.actuator_targets(gt.final)
         mujoco.mj_forward(m, d)
 
-        # Close until all finger joints stall.
-        steps, still = 0, 0
-        while steps < CLOSE_MAX_STEPS:
-            mujoco.mj_step(m, d, nstep=CHUNK)
-            steps += CHUNK
-            slow = np.all(np.abs(d.qvel[self.finger_dof]) < STALL_SPEED)
-            still = still + CHUNK if slow else 0
-            if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
-                break
-        closing_steps = steps
+        steps = closing_steps = close_until_stall(m, d, self.finger_dof)
         joints = hand.couple(d.qpos[self.finger_qpos].copy())
         contacts = self._contacts(d)
         if self._unstable(d):
@@ -170,9 +161,7 @@ class GraspWorld:
             return TrialResult(False, "no_contact", joints, closing_steps, steps, 0, 0.0, 0.0)
 
         # Hold: gravity on, squeeze a little further along the closing direction.
-        direction = np.sign(hand.actuator_targets(gt.final - gt.init))
-        target = hand.actuator_targets(joints) + HOLD_SQUEEZE * direction
-        d.ctrl[self.ctrl_index] = np.clip(target, self._ctrl_lo, self._ctrl_hi)
+        d.ctrl[self.ctrl_index] = squeeze_targets(hand, gt, joints, self._ctrl_lo, self._ctrl_hi)
         d.xfrc_applied[self.object_body, :3] = self.weight * R[:, 2]  # weight, pulling out of the palm
         start = self._relative(d)
         shake_pos, shake_quat = shake_trajectory(R, t, shake_axes, m.opt.timestep)
@@ -211,6 +200,26 @@ class GraspWorld:
         with ThreadPoolExecutor(len(datas)) as pool:
             chunks = list(pool.map(work, range(len(datas))))
         return [r for c in chunks for r in c]
+
+
+def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
+                      max_steps: int = CLOSE_MAX_STEPS) -> int:
+    """Step until every finger joint (dof indices ``finger_dof``) is stalled; returns steps taken."""
+    steps, still = 0, 0
+    while steps < max_steps:
+        mujoco.mj_step(m, d, nstep=CHUNK)
+        steps += CHUNK
+        slow = np.all(np.abs(d.qvel[finger_dof]) < STALL_SPEED)
+        still = still + CHUNK if slow else 0
+        if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
+            break
+    return steps
+
+
+def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(15,) actuator targets HOLD_SQUEEZE beyond ``joints`` (20,) along the type's closing direction."""
+    direction = np.sign(hand.actuator_targets(grasp_type.final - grasp_type.init))
+    return np.clip(hand.actuator_targets(joints) + HOLD_SQUEEZE * direction, lo, hi)
 
 
 def shake_trajectory(R: np.ndarray, t: np.ndarray, shake_axes: np.ndarray | None,
