@@ -72,7 +72,8 @@ def _surface_points(table) -> tuple[np.ndarray, np.ndarray]:
     return ids, pts[first]
 
 
-def label_object(root, hand: Hand, object_id: str, pose: np.ndarray, obstacles: list[fcl.CollisionObject]) -> ObjectLabels:
+def label_object(root, hand: Hand, object_id: str, pose: np.ndarray,
+                 obstacles: list[fcl.CollisionObject]) -> ObjectLabels:
     """Best collision-free grasp per (surface point, type) of one object at ``pose`` (4, 4)."""
     t = read_object_grasps(root, object_id)
     point_ids, local_points = _surface_points(t)

@@ -75,7 +75,8 @@ class SceneGraspWorld:
         if d.ncon == 0:
             return 0
         b = self.model.geom_bodyid[d.contact.geom[: d.ncon]]
-        return int(np.sum(((b[:, 0] == body) & self.hand_body[b[:, 1]]) | ((b[:, 1] == body) & self.hand_body[b[:, 0]])))
+        touch = ((b[:, 0] == body) & self.hand_body[b[:, 1]]) | ((b[:, 1] == body) & self.hand_body[b[:, 0]])
+        return int(np.sum(touch))
 
     def execute(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target_object: int,
                 joints: np.ndarray | None = None) -> LiftResult:
