@@ -1,0 +1,389 @@
+"""Labelled views of cluttered scenes on disk: Zarr v3 point arrays plus one Parquet row per view.
+
+Layout under the data root::
+
+    scenes/<split>/batch-<k:05d>.zarr      Zarr v3 group: flat per-point arrays of all views of batch k
+    scenes/<split>/batch-<k:05d>.parquet   one row per view (VIEW_SCHEMA); written last
+
+A batch has one writer (the task of that batch). The group is written into a temporary
+folder (``.tmp-batch-<k>-*``) and renamed into place, then the Parquet file is written the
+same way: the Parquet file marks the batch finished. A group without its Parquet file is
+an interrupted write; readers ignore it and :func:`write_scene_batch` replaces it.
+
+Per-point arrays (M = points of all views of the batch; view ``j`` holds rows
+``view_offsets[j]:view_offsets[j + 1]``), all in the world (table) frame:
+
+    points        (M, 3)      float32  m
+    graspable     (M, 5)      bool     a successful grasp of that type exists at the point
+    positions     (M, 5, 3)   float32  m, palm position per grasp type; NaN where not graspable
+    quaternions   (M, 5, 4)   float32  [w, x, y, z], palm orientation; NaN where not graspable
+    joints        (M, 5, 20)  float32  rad, hand joints; NaN where not graspable
+    scores        (M, 5)      float32  label score; NaN where not graspable
+    object_index  (M,)        int16    -1 = table, else index into the view's objects
+    labelled      (M,)        bool     carries a label (object points, sampled table negatives)
+    view_offsets  (V + 1,)    int64
+    camera_poses  (V, 4, 4)   float64  camera->world, OpenCV optical frame (see hgc.sim.camera)
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import uuid
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import zarr
+
+SCENES_DIR = "scenes"
+SPLITS = ("train", "test")  # read in this order when a store covers all splits
+NUM_TYPES = 5
+NUM_JOINTS = 20
+CHUNK_POINTS = 20000  # points per Zarr chunk: one view at the default scenes.points_per_view
+QUAT_TOL = 1e-3  # allowed deviation of a stored quaternion's norm from 1 (float32 labels)
+FORMAT = "hgc-scenes-1"  # group attribute, bumped when the layout changes
+TMP_PREFIX = ".tmp-"
+OLD_PREFIX = ".old-"
+
+# per-point arrays, the schema of the Zarr group: name -> (shape after the point axis, dtype)
+POINT_ARRAYS: dict[str, tuple[tuple[int, ...], type]] = {
+    "points": ((3,), np.float32),
+    "graspable": ((NUM_TYPES,), np.bool_),
+    "positions": ((NUM_TYPES, 3), np.float32),
+    "quaternions": ((NUM_TYPES, 4), np.float32),
+    "joints": ((NUM_TYPES, NUM_JOINTS), np.float32),
+    "scores": ((NUM_TYPES,), np.float32),
+    "object_index": ((), np.int16),
+    "labelled": ((), np.bool_),
+}
+LABEL_ARRAYS = ("positions", "quaternions", "joints", "scores")  # NaN exactly where graspable is False
+
+VIEW_SCHEMA = pa.schema([
+    pa.field("view_id", pa.string()),  # global, e.g. train-00012-v2
+    pa.field("scene_id", pa.string()),
+    pa.field("split", pa.string()),
+    pa.field("view_index", pa.int16()),  # view number within its scene
+    pa.field("batch", pa.int32()),
+    pa.field("offset", pa.int64()),  # first point of the view in the batch's arrays
+    pa.field("num_points", pa.int32()),
+    pa.field("num_labelled", pa.int32()),
+    pa.field("num_object_points", pa.int32()),
+    pa.field("camera_pose", pa.list_(pa.float64(), 16)),  # row-major 4x4 camera->world
+    pa.field("object_ids", pa.list_(pa.string())),
+    pa.field("object_poses", pa.list_(pa.list_(pa.float64(), 16))),  # row-major 4x4 object->world
+    pa.field("positives", pa.list_(pa.int32(), NUM_TYPES)),  # graspable points per grasp type
+])
+
+
+@dataclass(frozen=True, eq=False)
+class SceneView:
+    """One labelled single-view point cloud of a scene (contract: ``hgc.io.SceneStore.view``).
+
+    All coordinates are in the world (table) frame, metres; N points.
+
+    Attributes:
+        points: (N, 3) float32.
+        graspable: (N, 5) bool, per grasp type.
+        positions: (N, 5, 3) float32 palm positions, NaN where not graspable.
+        quaternions: (N, 5, 4) float32 palm orientations [w, x, y, z], NaN where not graspable.
+        joints: (N, 5, 20) float32 joint angles, rad, NaN where not graspable.
+        object_index: (N,) int16, -1 = table, else index into ``objects``.
+        objects: the scene's objects as (object_id, (4, 4) float64 object->world pose).
+        camera_pose: (4, 4) float64 camera->world, OpenCV optical frame.
+        labelled: (N,) bool, the point carries a label (object points, sampled table negatives).
+        scores: (N, 5) float32 label scores, NaN where not graspable.
+        view_id: globally unique, e.g. ``train-00012-v2``.
+        scene_id: the scene the view belongs to.
+        view_index: view number within the scene; None when writing = order of appearance.
+    """
+
+    points: np.ndarray
+    graspable: np.ndarray
+    positions: np.ndarray
+    quaternions: np.ndarray
+    joints: np.ndarray
+    object_index: np.ndarray
+    objects: list[tuple[str, np.ndarray]]
+    camera_pose: np.ndarray
+    labelled: np.ndarray
+    scores: np.ndarray
+    view_id: str
+    scene_id: str
+    view_index: int | None = None
+
+
+# --------------------------------------------------------------------------- paths
+
+
+def scenes_dir(root: str | Path) -> Path:
+    """The scene store folder under the data directory ``root``."""
+    return Path(root) / SCENES_DIR
+
+
+def _check_split(split: str) -> str:
+    if split not in SPLITS:
+        raise ValueError(f"split {split!r} is not one of {', '.join(SPLITS)}")
+    return split
+
+
+def split_dir(root: str | Path, split: str) -> Path:
+    return scenes_dir(root) / _check_split(split)
+
+
+def batch_paths(root: str | Path, split: str, batch: int) -> tuple[Path, Path]:
+    """(zarr group folder, parquet file) of one batch."""
+    folder = split_dir(root, split)
+    return folder / f"batch-{batch:05d}.zarr", folder / f"batch-{batch:05d}.parquet"
+
+
+def finished_batches(root: str | Path, split: str) -> set[int]:
+    """Batches of ``split`` whose group and Parquet file are both on disk (empty if none)."""
+    folder = split_dir(root, split)
+    if not folder.is_dir():
+        return set()
+    done = set()
+    for p in folder.glob("batch-*.parquet"):
+        k = int(p.stem.split("-")[1])
+        if (folder / f"batch-{k:05d}.zarr").is_dir():
+            done.add(k)
+    return done
+
+
+def remove_partial_writes(root: str | Path, split: str) -> int:
+    """Delete temporary entries and groups without a Parquet file in ``split``; returns how many.
+
+    Only call this when no writer is active on the split.
+    """
+    folder = split_dir(root, split)
+    if not folder.is_dir():
+        return 0
+    stale = [p for p in folder.iterdir() if p.name.startswith((TMP_PREFIX, OLD_PREFIX))]
+    stale += [p for p in folder.glob("batch-*.zarr") if not p.with_suffix(".parquet").is_file()]
+    for p in stale:
+        _remove(p)
+    return len(stale)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _check_array(value, name: str, shape: tuple, dtype) -> np.ndarray:
+    a = np.asarray(value)
+    if a.dtype != np.dtype(dtype):
+        raise ValueError(f"{name}: dtype {a.dtype}, expected {np.dtype(dtype)} (cast with .astype)")
+    if a.shape != shape:
+        raise ValueError(f"{name}: shape {a.shape}, expected {shape}")
+    return a
+
+
+def _check_pose(value, name: str) -> np.ndarray:
+    a = np.asarray(value, dtype=np.float64)
+    if a.shape != (4, 4) or not np.isfinite(a).all():
+        raise ValueError(f"{name}: expected a finite (4, 4) pose, got shape {a.shape}")
+    return a
+
+
+def validate_view(view: SceneView, name: str = "view") -> None:
+    """Check shapes, dtypes and the NaN pattern of a view; ValueError names the field."""
+    for f in ("view_id", "scene_id"):
+        if not isinstance(getattr(view, f), str) or not getattr(view, f):
+            raise ValueError(f"{name}.{f}: must be a non-empty string")
+    n = len(np.asarray(view.points))
+    arrays = {k: _check_array(getattr(view, k), f"{name}.{k}", (n,) + tail, dt)
+              for k, (tail, dt) in POINT_ARRAYS.items()}
+    if not np.isfinite(arrays["points"]).all():
+        raise ValueError(f"{name}.points: must be finite")
+    g = arrays["graspable"]
+    for k in LABEL_ARRAYS:
+        a = arrays[k].reshape(n, NUM_TYPES, -1)
+        wrong = (g & ~np.isfinite(a).all(-1)) | (~g & ~np.isnan(a).all(-1))
+        if wrong.any():
+            raise ValueError(f"{name}.{k}: must be finite where graspable is True and NaN where False "
+                             f"({int(wrong.sum())} point-types differ)")
+    q = arrays["quaternions"][g]
+    if len(q) and np.abs(np.linalg.norm(q, axis=-1) - 1).max() > QUAT_TOL:
+        raise ValueError(f"{name}.quaternions: must be unit quaternions [w, x, y, z]")
+    if not isinstance(view.objects, Sequence):
+        raise ValueError(f"{name}.objects: must be a list of (object_id, 4x4 pose)")
+    for j, item in enumerate(view.objects):
+        if len(item) != 2 or not isinstance(item[0], str):
+            raise ValueError(f"{name}.objects[{j}]: must be (object_id, 4x4 pose)")
+        _check_pose(item[1], f"{name}.objects[{j}]")
+    oi = arrays["object_index"]
+    if len(oi) and (oi.min() < -1 or oi.max() >= len(view.objects)):
+        raise ValueError(f"{name}.object_index: values must be -1 (table) or in 0..{len(view.objects) - 1}")
+    if (g.any(1) & ~arrays["labelled"]).any():
+        raise ValueError(f"{name}.labelled: every graspable point must be labelled")
+    _check_pose(view.camera_pose, f"{name}.camera_pose")
+    if view.view_index is not None and not (isinstance(view.view_index, int | np.integer) and view.view_index >= 0):
+        raise ValueError(f"{name}.view_index: must be None or an integer >= 0")
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def _rows(views: Sequence[SceneView], split: str, batch: int, offsets: np.ndarray) -> list[dict]:
+    rows, seen = [], {}
+    for j, v in enumerate(views):
+        index = seen.get(v.scene_id, 0) if v.view_index is None else int(v.view_index)
+        seen[v.scene_id] = index + 1
+        rows.append({
+            "view_id": v.view_id, "scene_id": v.scene_id, "split": split, "view_index": index, "batch": batch,
+            "offset": int(offsets[j]), "num_points": int(offsets[j + 1] - offsets[j]),
+            "num_labelled": int(np.count_nonzero(v.labelled)),
+            "num_object_points": int(np.count_nonzero(np.asarray(v.object_index) >= 0)),
+            "camera_pose": np.asarray(v.camera_pose, dtype=np.float64).ravel().tolist(),
+            "object_ids": [oid for oid, _ in v.objects],
+            "object_poses": [np.asarray(p, dtype=np.float64).ravel().tolist() for _, p in v.objects],
+            "positives": np.count_nonzero(v.graspable, axis=0).astype(int).tolist(),
+        })
+    return rows
+
+
+def write_scene_batch(root: str | Path, split: str, batch: int, views: Sequence[SceneView],
+                      chunk_points: int = CHUNK_POINTS) -> Path:
+    """Write one batch of views atomically; an existing batch of that number is replaced.
+
+    Args:
+        root: data directory.
+        split: "train" or "test".
+        batch: batch number >= 0.
+        views: the batch's views, in order (validated by :func:`validate_view`).
+        chunk_points: points per Zarr chunk.
+    Returns:
+        The batch's Parquet file (its presence marks the batch finished).
+    Raises:
+        ValueError: a bad argument or view field (the message names it, e.g. ``views[3].joints``).
+    """
+    _check_split(split)
+    if not isinstance(batch, int | np.integer) or batch < 0:
+        raise ValueError(f"batch: must be an integer >= 0, got {batch!r}")
+    batch = int(batch)
+    if not views:
+        raise ValueError("views: a batch needs at least one view")
+    for j, v in enumerate(views):
+        validate_view(v, f"views[{j}]")
+    ids = [v.view_id for v in views]
+    if len(set(ids)) != len(ids):
+        raise ValueError("views: view_id values must be unique within the batch")
+    final, meta = batch_paths(root, split, batch)
+    folder = final.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    for p in folder.glob(f"{TMP_PREFIX}batch-{batch:05d}-*"):  # left by a killed writer of this batch
+        _remove(p)
+    offsets = np.concatenate([[0], np.cumsum([len(v.points) for v in views])]).astype(np.int64)
+    table = pa.Table.from_pylist(_rows(views, split, batch, offsets), schema=VIEW_SCHEMA)
+    tmp = Path(tempfile.mkdtemp(prefix=f"{TMP_PREFIX}batch-{batch:05d}-", suffix=".zarr", dir=folder))
+    tmp_meta = folder / f"{TMP_PREFIX}batch-{batch:05d}-{uuid.uuid4().hex}.parquet"
+    try:
+        group = zarr.open_group(str(tmp), mode="w", zarr_format=3,
+                                attributes={"format": FORMAT, "split": split, "batch": batch, "num_views": len(views)})
+        for name, (tail, _) in POINT_ARRAYS.items():
+            data = np.concatenate([np.asarray(getattr(v, name)) for v in views])  # one array in memory at a time
+            group.create_array(name, data=data, chunks=(chunk_points,) + tail)
+        group.create_array("view_offsets", data=offsets)
+        group.create_array("camera_poses", data=np.stack([np.asarray(v.camera_pose, np.float64) for v in views]))
+        meta.unlink(missing_ok=True)  # from here an older version of this batch counts as unfinished
+        if final.exists():
+            old = folder / f"{OLD_PREFIX}batch-{batch:05d}-{uuid.uuid4().hex}.zarr"
+            os.replace(final, old)
+            shutil.rmtree(old, ignore_errors=True)
+        os.replace(tmp, final)
+        pq.write_table(table, tmp_meta)
+        os.replace(tmp_meta, meta)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp_meta.unlink(missing_ok=True)
+        raise
+    return meta
+
+
+# --------------------------------------------------------------------------- reading
+
+
+class SceneStore:
+    """Read-only access to the finished batches of one split or of all splits.
+
+    The batches are indexed when the store is made; views are numbered 0..num_views-1 in
+    split order ("train" then "test"), batch order, then write order. ``view(i)`` reads only
+    the view's slice of each array.
+
+    Args:
+        root: data directory.
+        split: "train", "test", or None for all splits.
+    Raises:
+        FileNotFoundError: ``root/scenes`` does not exist (generate with ``python -m flows.scenes``).
+    """
+
+    def __init__(self, root: str | Path, split: str | None = None):
+        self.root = Path(root)
+        base = scenes_dir(root)
+        if not base.is_dir():
+            raise FileNotFoundError(f"{base}: no scene store; generate scenes with `python -m flows.scenes`")
+        self.splits = SPLITS if split is None else (_check_split(split),)
+        tables = [pq.read_table(batch_paths(root, s, k)[1], schema=VIEW_SCHEMA)
+                  for s in self.splits for k in sorted(finished_batches(root, s))]
+        self._meta = pa.concat_tables(tables) if tables else VIEW_SCHEMA.empty_table()
+        self._split = self._meta["split"].to_pylist()
+        self._batch = self._meta["batch"].to_numpy()
+        self._offset = self._meta["offset"].to_numpy()
+        self._count = self._meta["num_points"].to_numpy()
+        self._arrays: dict[tuple[str, int], dict[str, zarr.Array]] = {}
+
+    @property
+    def num_views(self) -> int:
+        return self._meta.num_rows
+
+    def __len__(self) -> int:
+        return self.num_views
+
+    def metadata(self) -> pa.Table:
+        """One row per view of the finished batches (VIEW_SCHEMA), in view order."""
+        return self._meta
+
+    def batches_done(self, split: str | None = None) -> set[int]:
+        """Finished batches of ``split`` on disk now (the store's split when it has only one)."""
+        if split is None:
+            if len(self.splits) != 1:
+                raise ValueError("batches_done: name the split ('train' or 'test') for a store over all splits")
+            split = self.splits[0]
+        return finished_batches(self.root, split)
+
+    def _group(self, split: str, batch: int) -> dict[str, zarr.Array]:
+        key = (split, batch)
+        if key not in self._arrays:
+            path = batch_paths(self.root, split, batch)[0]
+            group = zarr.open_group(str(path), mode="r")
+            self._arrays[key] = {name: group[name] for name in POINT_ARRAYS}
+        return self._arrays[key]
+
+    def view(self, i: int) -> SceneView:
+        """The ``i``-th view (negative counts from the end)."""
+        n = self.num_views
+        if not -n <= i < n:
+            raise IndexError(f"view {i} out of range: the store has {n} views")
+        i %= n
+        row = self._meta.slice(i, 1).to_pylist()[0]
+        start, stop = int(self._offset[i]), int(self._offset[i] + self._count[i])
+        arrays = {name: a[start:stop] for name, a in self._group(self._split[i], int(self._batch[i])).items()}
+        objects = [(oid, np.asarray(p, dtype=np.float64).reshape(4, 4))
+                   for oid, p in zip(row["object_ids"], row["object_poses"], strict=True)]
+        return SceneView(objects=objects, camera_pose=np.asarray(row["camera_pose"], dtype=np.float64).reshape(4, 4),
+                         view_id=row["view_id"], scene_id=row["scene_id"], view_index=row["view_index"], **arrays)
+
+    def views(self) -> Iterator[SceneView]:
+        """Every view, in order."""
+        for i in range(self.num_views):
+            yield self.view(i)
