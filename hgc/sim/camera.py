@@ -15,6 +15,12 @@ Rendering backends (``backend=``): ``"gl"`` renders with MuJoCo's offscreen Open
 ``egl``), ``"raycast"`` casts one ray per pixel with ``mj_multiRay`` (:mod:`hgc.sim.raycast`,
 no GL), ``"auto"`` tries GL once per process and falls back to ray casting with one warning.
 The model needs no camera of its own: the GL backend places its own free camera.
+
+Both backends agree to float32 precision on surfaces (GL draws spheres and cylinders as
+tessellated meshes, so silhouette pixels of those can differ). Where two visible geoms
+share a surface, e.g. an object's visual mesh (group 1) and its exact collision parts
+(group 3), the geom id on that surface is either one (GL z-fighting): map geom ids to
+bodies with ``model.geom_bodyid``, or pass ``geom_groups=(0, 3)`` to see one geom per surface.
 """
 
 from __future__ import annotations
