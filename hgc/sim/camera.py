@@ -239,7 +239,7 @@ class DepthRenderer:
 
     Args:
         model: the MuJoCo model (needs no camera).
-        intrinsics: image size and pinhole parameters; the GL backend needs square pixels (fx == fy).
+        intrinsics: image size and pinhole parameters; GL needs square pixels (fx == fy), "auto" ray casts otherwise.
         backend: "gl", "raycast" or "auto" (GL if it works in this process, else ray casting).
         geom_groups: geom groups that can be seen (0..5); others are invisible to both backends.
     """
@@ -257,7 +257,7 @@ class DepthRenderer:
         if backend == "gl":
             self._gl = self._make_gl()
             self.backend = "gl"
-        elif backend == "auto":
+        elif backend == "auto" and abs(intrinsics.fx - intrinsics.fy) <= INTRINSICS_TOL:  # else: ray casting
             with _gl_lock:
                 if _gl_state["ok"] is not False:
                     try:

@@ -173,6 +173,10 @@ def test_gl_off_centre_intrinsics_match_raycast(scene, pose):
     assert (gg == gr).mean() > 0.98 and np.abs(dg - dr)[same].max() < SURFACE_TOL
     with pytest.raises(ValueError, match="square pixels"):
         DepthRenderer(model, Intrinsics(96, 64, 70.0, 75.0, 40.0, 35.0), backend="gl")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # auto picks ray casting for non-square pixels, without a GL warning
+        assert DepthRenderer(model, Intrinsics(96, 64, 70.0, 75.0, 40.0, 35.0), backend="auto").backend == "raycast"
+    assert cam._gl_state["ok"] is not False
 
 
 def test_gl_leaves_model_visual_settings(scene, gl_renderer):
