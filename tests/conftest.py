@@ -71,3 +71,30 @@ def prefect_api():
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
     log.close()
+
+
+@pytest.fixture(scope="session")
+def grasp_library(tmp_path_factory):
+    """A smoke-config object library with simulated grasps (no Prefect), shared by the scene tests.
+
+    Returns (root, config). More trials per object than the smoke budget, so that scenes keep
+    some collision-free grasps after the table and the neighbours are checked.
+    """
+    from hgc.config import load_config
+    from hgc.grasps.synthesis import synthesize_object
+    from hgc.hand import load_hand
+    from hgc.objects import ObjectLibrary, build_library
+
+    root = tmp_path_factory.mktemp("grasp_lib")
+    # Families with tall resting poses: the open hand's thumb reaches ~9 cm beyond the palm,
+    # so most grasps of flat objects lying on the table hit it (docs/scenes.md).
+    cfg = load_config(REPO / "conf" / "smoke.yaml", [
+        "objects.families=[ball, mug, bowl, cylinder]", "objects.num_objects=4", "objects.test_fraction=0.0",
+        "grasps.points_per_object=48", "grasps.angles=6", "grasps.depths=[0.0, 0.015, 0.03, 0.045]",
+        "grasps.max_trials_per_object=600", "grasps.trials_per_chunk=600"])
+    build_library(cfg, root, seed=0)
+    hand = load_hand()
+    lib = ObjectLibrary(root)
+    for oid in lib.ids():
+        synthesize_object(root, hand, lib.get(oid), cfg.grasps, cfg.run.seed, threads=2, log=lambda _: None)
+    return root, cfg
