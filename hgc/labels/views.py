@@ -29,8 +29,9 @@ from hgc.sim.camera import (
     sample_camera_poses,
     sample_points,
 )
-from hgc.sim.drop import scene_mjcf, settle
+from hgc.sim.drop import SettleError, scene_mjcf, settle
 
+OBJECT_REDRAWS = 2  # new object sets tried when a set will not settle (after settle's own pose redraws)
 SEEN_GROUPS = (0, 3)  # geom groups the camera sees: the table (0) and objects' collision parts (3)
 
 
@@ -58,10 +59,16 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
     sc = cfg.scenes
     rng = make_rng(cfg.run.seed, "scenes", split, scene_index)
     pool = scene_object_pool(root, library, split)
-    ids = list(rng.choice(pool, size=min(sc.objects_per_scene, len(pool)), replace=False))
-    records = [library.get(i) for i in ids]
     t0 = time.perf_counter()
-    settled = settle(records, sc, rng)
+    for attempt in range(OBJECT_REDRAWS + 1):
+        ids = [str(i) for i in rng.choice(pool, size=min(sc.objects_per_scene, len(pool)), replace=False)]
+        records = [library.get(i) for i in ids]
+        try:
+            settled = settle(records, sc, rng)
+            break
+        except SettleError:
+            if attempt == OBJECT_REDRAWS:
+                raise
     t1 = time.perf_counter()
     labels = label_scene(root, hand, records, settled.poses, sc.table_half_extent)
     t2 = time.perf_counter()

@@ -25,6 +25,10 @@ TIMESTEP = 0.002  # s, as in the grasp trials
 CHUNK = 25  # steps between settle checks (50 ms)
 REST_TIME = 0.2  # s every object must stay below the settle speed to count as at rest
 TABLE_THICKNESS = 0.02  # m, box below z = 0
+# Rolling friction on the table (condim 6): without it a ball or a lying can rolls forever
+# and the scene never settles (seen: a 6 cm ball kept 10 objects from settling in 6 draws).
+TABLE_CONDIM = 6
+TABLE_FRICTION = "1 0.005 0.002"  # sliding, torsional (m), rolling (m)
 PLACEMENT_TRIES = 50  # random positions tried per object before stacking it higher
 STRUCTURED_CLEARANCE = 0.01  # m, gap below each object's bounding sphere in the structured layout
 FALLEN_Z = -0.05  # m: an object this far below the table top has fallen off
@@ -72,7 +76,8 @@ def scene_mjcf(records: Sequence, poses: np.ndarray, table_half_extent: float, e
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1" directional="true"/>
     <geom name="table" type="box" size="{h} {h} {TABLE_THICKNESS / 2}" pos="0 0 {-TABLE_THICKNESS / 2}"
-          contype="2" conaffinity="3" condim="4" friction="1 0.005 0.0001" rgba="0.55 0.45 0.35 1" group="0"/>
+          contype="2" conaffinity="3" condim="{TABLE_CONDIM}" friction="{TABLE_FRICTION}" rgba="0.55 0.45 0.35 1"
+          group="0"/>
 {chr(10).join(bodies)}
 {hand_body}
 {extra_worldbody}
