@@ -25,6 +25,7 @@ GIL), so Python bookkeeping stays small and threads run trials in parallel.
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -187,19 +188,25 @@ class GraspWorld:
 
     def run_many(self, palm_poses: np.ndarray, types: np.ndarray, threads: int = 1,
                  shake_axes: np.ndarray | None = None) -> list[TrialResult]:
-        """Trials for (K, 4, 4) palm poses and (K,) types, over ``threads`` MjData."""
+        """Trials for (K, 4, 4) palm poses and (K,) types, in input order.
+
+        With ``threads`` > 1, each thread keeps its own MjData and takes the next trial when
+        it is free (trial lengths vary 10x between a miss and a held grasp).
+        """
         K = len(types)
-        datas = [mujoco.MjData(self.model) for _ in range(max(1, threads))]
         if threads <= 1:
-            return [self.run(datas[0], palm_poses[i], int(types[i]), shake_axes) for i in range(K)]
-        parts = np.array_split(np.arange(K), len(datas))
+            d = mujoco.MjData(self.model)
+            return [self.run(d, palm_poses[i], int(types[i]), shake_axes) for i in range(K)]
+        local = threading.local()
 
-        def work(j: int) -> list[TrialResult]:
-            return [self.run(datas[j], palm_poses[i], int(types[i]), shake_axes) for i in parts[j]]
+        def one(i: int) -> TrialResult:
+            d = getattr(local, "data", None)
+            if d is None:
+                d = local.data = mujoco.MjData(self.model)
+            return self.run(d, palm_poses[i], int(types[i]), shake_axes)
 
-        with ThreadPoolExecutor(len(datas)) as pool:
-            chunks = list(pool.map(work, range(len(datas))))
-        return [r for c in chunks for r in c]
+        with ThreadPoolExecutor(threads) as pool:
+            return list(pool.map(one, range(K)))
 
 
 def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
