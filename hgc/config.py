@@ -164,12 +164,15 @@ class ScenesConfig:
     label_points_per_object: int = 0  # 0: use the grasp store's surface points as they are
 
     def __post_init__(self) -> None:
-        _require(self.train_scenes >= 0 and self.test_scenes >= 0, "scenes.train_scenes", "scene counts must be >= 0")
+        _require(self.train_scenes >= 0, "scenes.train_scenes", "must be >= 0")
+        _require(self.test_scenes >= 0, "scenes.test_scenes", "must be >= 0")
         _require(self.scenes_per_batch >= 1, "scenes.scenes_per_batch", "must be >= 1")
         _require(1 <= self.objects_per_scene <= 30, "scenes.objects_per_scene", "must be in [1, 30]")
         _require(self.table_half_extent > 0.1, "scenes.table_half_extent", "must be > 0.1 m")
-        _require(0 < self.drop_height[0] < self.drop_height[1], "scenes.drop_height", "must be [low, high] with 0 < low < high")
-        _require(self.max_settle_time > 0 and self.settle_speed > 0, "scenes.max_settle_time", "settle limits must be > 0")
+        _require(0 < self.drop_height[0] < self.drop_height[1], "scenes.drop_height",
+                 "must be [low, high] with 0 < low < high")
+        _require(self.max_settle_time > 0, "scenes.max_settle_time", "must be > 0")
+        _require(self.settle_speed > 0, "scenes.settle_speed", "must be > 0")
         _require(self.num_views >= 1, "scenes.num_views", "must be >= 1")
         _require(self.width >= 16 and self.height >= 16, "scenes.width", "image must be at least 16x16 px")
         _require(1.0 < self.fovy < 150.0, "scenes.fovy", "must be in (1, 150) degrees")

@@ -37,6 +37,13 @@ class PointLabels:
     labelled: np.ndarray
 
 
+def _unlabelled(n: int) -> tuple[np.ndarray, ...]:
+    """Label arrays for n points with nothing labelled (graspable False, NaN poses)."""
+    return (np.zeros((n, NUM_TYPES), dtype=bool), np.full((n, NUM_TYPES, 3), np.nan, dtype=np.float32),
+            np.full((n, NUM_TYPES, 4), np.nan, dtype=np.float32), np.full((n, NUM_TYPES, 20), np.nan, dtype=np.float32),
+            np.full((n, NUM_TYPES), np.nan, dtype=np.float32), np.zeros(n, dtype=bool))
+
+
 def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list[ObjectLabels], radius: float,
                      table_rate: float, rng: np.random.Generator) -> PointLabels:
     """Labels for observed points.
@@ -48,13 +55,7 @@ def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list
         radius: m, KD-tree query radius.
         table_rate: share of table points labelled negative.
     """
-    N = len(points)
-    g = np.zeros((N, NUM_TYPES), dtype=bool)
-    pos = np.full((N, NUM_TYPES, 3), np.nan, dtype=np.float32)
-    quat = np.full((N, NUM_TYPES, 4), np.nan, dtype=np.float32)
-    joints = np.full((N, NUM_TYPES, 20), np.nan, dtype=np.float32)
-    scores = np.full((N, NUM_TYPES), np.nan, dtype=np.float32)
-    labelled = np.zeros(N, dtype=bool)
+    g, pos, quat, joints, scores, labelled = _unlabelled(len(points))
     for i, ob in enumerate(objects):
         mine = np.flatnonzero(object_index == i)
         if len(mine) == 0 or len(ob.points) == 0:
@@ -75,14 +76,8 @@ def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list
 
 def broadcast_labels_reference(points, object_index, objects, radius, table_rate, rng) -> PointLabels:
     """Slow, obvious version (brute-force nearest point) that the tests compare against."""
-    N = len(points)
-    g = np.zeros((N, NUM_TYPES), dtype=bool)
-    pos = np.full((N, NUM_TYPES, 3), np.nan, dtype=np.float32)
-    quat = np.full((N, NUM_TYPES, 4), np.nan, dtype=np.float32)
-    joints = np.full((N, NUM_TYPES, 20), np.nan, dtype=np.float32)
-    scores = np.full((N, NUM_TYPES), np.nan, dtype=np.float32)
-    labelled = np.zeros(N, dtype=bool)
-    for n in range(N):
+    g, pos, quat, joints, scores, labelled = _unlabelled(len(points))
+    for n in range(len(points)):
         i = int(object_index[n])
         if i < 0 or len(objects[i].points) == 0:
             continue

@@ -34,6 +34,7 @@ import numpy as np
 
 from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_multiply, quat_to_matrix
 from hgc.hand import Hand
+from hgc.sim.hand_state import HandIndex, unstable
 
 CHUNK = 10  # steps per Python check (20 ms of simulated time)
 CLOSE_MAX_STEPS = 250  # 0.5 s: the slowest finger reaches its final preset in ~0.3 s in free air
@@ -87,30 +88,13 @@ class GraspWorld:
         if mass_scale != 1.0:
             m.body_mass[self.object_body] *= mass_scale
             m.body_inertia[self.object_body] *= mass_scale
-        self.object_qpos = m.jnt_qposadr[m.body_jntadr[self.object_body]]
-        self.palm_body = m.body("palm").id
-        self.root_qpos = m.jnt_qposadr[m.joint("root").id]
-        self.finger_qpos = np.array([m.joint(n).qposadr[0] for n in hand.joint_names])
-        self.finger_dof = np.array([m.joint(n).dofadr[0] for n in hand.joint_names])
-        self.ctrl_index = np.array([m.actuator(n).id for n in hand.actuator_names])
-        self.hand_body = np.zeros(m.nbody, dtype=bool)
-        self.hand_body[[m.body(n).id for n in hand.link_names]] = True
+        self.idx = HandIndex.of(m, hand)
+        self.palm_body = self.idx.palm_body
         self.weight = float(m.body_mass[self.object_body]) * GRAVITY  # after mass_scale
-        lo, hi = m.actuator_ctrlrange[self.ctrl_index].T
-        self._ctrl_lo, self._ctrl_hi = lo, hi
 
     # ------------------------------------------------------------------ helpers
-    def _set_palm(self, d: mujoco.MjData, R: np.ndarray, t: np.ndarray) -> None:
-        q = matrix_to_quat(R)
-        d.mocap_pos[0], d.mocap_quat[0] = t, q
-
     def _contacts(self, d: mujoco.MjData) -> int:
-        if d.ncon == 0:
-            return 0
-        bodies = self.model.geom_bodyid[d.contact.geom[: d.ncon]]
-        obj = bodies == self.object_body
-        hand = self.hand_body[bodies]
-        return int(np.sum((obj[:, 0] & hand[:, 1]) | (obj[:, 1] & hand[:, 0])))
+        return self.idx.contacts_with(self.model, d, self.object_body)
 
     def _relative(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Object pose in the palm frame: position (3,) m and quaternion (4,) [w, x, y, z]."""
@@ -118,11 +102,6 @@ class GraspWorld:
         qp = d.xquat[self.palm_body]
         quat = quat_multiply(qp * _CONJUGATE, d.xquat[self.object_body])
         return pos, quat
-
-    @staticmethod
-    def _unstable(d: mujoco.MjData) -> bool:
-        """MuJoCo hit a NaN/huge acceleration (it then resets the state: the trial is void)."""
-        return d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
 
     @staticmethod
     def _moved(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
@@ -146,23 +125,21 @@ class GraspWorld:
         gt = hand.grasp_type(type_index)
         mujoco.mj_resetData(m, d)
         R, t = palm_pose[:3, :3], palm_pose[:3, 3]
-        d.qpos[self.root_qpos:self.root_qpos + 3] = t
-        d.qpos[self.root_qpos + 3:self.root_qpos + 7] = matrix_to_quat(R)
-        d.qpos[self.finger_qpos] = gt.init
-        self._set_palm(d, R, t)
-        d.ctrl[self.ctrl_index] = hand.actuator_targets(gt.final)
+        idx = self.idx
+        idx.place(d, palm_pose, gt.init)
+        d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.final)
         mujoco.mj_forward(m, d)
 
-        steps = closing_steps = close_until_stall(m, d, self.finger_dof)
-        joints = hand.couple(d.qpos[self.finger_qpos].copy())
+        steps = closing_steps = close_until_stall(m, d, idx.finger_dof)
+        joints = hand.couple(d.qpos[idx.finger_qpos].copy())
         contacts = self._contacts(d)
-        if self._unstable(d):
+        if unstable(d):
             return TrialResult(False, "unstable", joints, closing_steps, steps, 0, 0.0, 0.0)
         if contacts == 0:
             return TrialResult(False, "no_contact", joints, closing_steps, steps, 0, 0.0, 0.0)
 
         # Hold: gravity on, squeeze a little further along the closing direction.
-        d.ctrl[self.ctrl_index] = squeeze_targets(hand, gt, joints, self._ctrl_lo, self._ctrl_hi)
+        d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, joints, idx.ctrl_lo, idx.ctrl_hi)
         d.xfrc_applied[self.object_body, :3] = self.weight * R[:, 2]  # weight, pulling out of the palm
         start = self._relative(d)
         shake_pos, shake_quat = shake_trajectory(R, t, shake_axes, m.opt.timestep)
@@ -175,7 +152,7 @@ class GraspWorld:
             mujoco.mj_step(m, d, nstep=CHUNK)
             k += CHUNK
             steps += CHUNK
-            if self._unstable(d):
+            if unstable(d):
                 return TrialResult(False, "unstable", joints, closing_steps, steps, contacts, 0.0, 0.0)
             moved, turned = self._moved(start, self._relative(d))
             if moved > MAX_SLIP or turned > MAX_TURN:

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hgc.geometry import matrix_to_quat
 from hgc.hand import Hand
 from hgc.sim.drop import scene_mjcf
 from hgc.sim.grasp_trial import CLOSE_MAX_STEPS, close_until_stall, squeeze_targets
+from hgc.sim.hand_state import HandIndex, unstable
 
 SETTLE_STEPS = 20  # steps with the open hand placed, before closing
 LIFT_HEIGHT = 0.25  # m the wrist rises
@@ -60,23 +60,9 @@ class SceneGraspWorld:
         m.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
         self.num_objects = len(records)
         self.object_bodies = np.array([m.body(f"obj{i}").id for i in range(len(records))])
-        self.palm_body = m.body("palm").id
-        self.root_qpos = m.jnt_qposadr[m.joint("root").id]
-        self.finger_qpos = np.array([m.joint(n).qposadr[0] for n in hand.joint_names])
-        self.finger_dof = np.array([m.joint(n).dofadr[0] for n in hand.joint_names])
-        self.ctrl_index = np.array([m.actuator(n).id for n in hand.actuator_names])
-        self.hand_body = np.zeros(m.nbody, dtype=bool)
-        self.hand_body[[m.body(n).id for n in hand.link_names]] = True
-        self._lo, self._hi = m.actuator_ctrlrange[self.ctrl_index].T
+        self.idx = HandIndex.of(m, hand)
         self._start = mujoco.MjData(m)
         mujoco.mj_forward(m, self._start)
-
-    def _contacts(self, d: mujoco.MjData, body: int) -> int:
-        if d.ncon == 0:
-            return 0
-        b = self.model.geom_bodyid[d.contact.geom[: d.ncon]]
-        touch = ((b[:, 0] == body) & self.hand_body[b[:, 1]]) | ((b[:, 1] == body) & self.hand_body[b[:, 0]])
-        return int(np.sum(touch))
 
     def execute(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target_object: int,
                 joints: np.ndarray | None = None) -> LiftResult:
@@ -88,29 +74,26 @@ class SceneGraspWorld:
         m, hand = self.model, self.hand
         gt = hand.grasp_type(type_index)
         mujoco.mj_copyData(d, m, self._start)
-        R, t = palm_pose[:3, :3], palm_pose[:3, 3]
-        q = matrix_to_quat(R)
-        d.qpos[self.root_qpos:self.root_qpos + 3] = t
-        d.qpos[self.root_qpos + 3:self.root_qpos + 7] = q
-        d.qpos[self.finger_qpos] = gt.init
-        d.mocap_pos[0], d.mocap_quat[0] = t, q
-        d.ctrl[self.ctrl_index] = hand.actuator_targets(gt.init)
+        idx = self.idx
+        t = palm_pose[:3, 3]
+        idx.place(d, palm_pose, gt.init)
+        d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.init)
         mujoco.mj_forward(m, d)
         body = self.object_bodies[target_object]
         z0 = float(d.xpos[body, 2])
         mujoco.mj_step(m, d, nstep=SETTLE_STEPS)
         target = gt.final if joints is None else hand.couple(np.asarray(joints, dtype=float))
-        d.ctrl[self.ctrl_index] = np.clip(hand.actuator_targets(target), self._lo, self._hi)
-        steps = SETTLE_STEPS + close_until_stall(m, d, self.finger_dof, CLOSE_MAX_STEPS)
-        closed = hand.couple(d.qpos[self.finger_qpos].copy())
-        contacts = self._contacts(d, body)
-        d.ctrl[self.ctrl_index] = squeeze_targets(hand, gt, closed, self._lo, self._hi)
+        d.ctrl[idx.ctrl_index] = np.clip(hand.actuator_targets(target), idx.ctrl_lo, idx.ctrl_hi)
+        steps = SETTLE_STEPS + close_until_stall(m, d, idx.finger_dof, CLOSE_MAX_STEPS)
+        closed = hand.couple(d.qpos[idx.finger_qpos].copy())
+        contacts = idx.contacts_with(m, d, body)
+        d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, closed, idx.ctrl_lo, idx.ctrl_hi)
         for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):
             frac = min(1.0, (k + CHUNK) / LIFT_STEPS)
             d.mocap_pos[0] = t + np.array([0.0, 0.0, LIFT_HEIGHT * frac])
             mujoco.mj_step(m, d, nstep=CHUNK)
             steps += CHUNK
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+        if unstable(d):
             return LiftResult(False, 0.0, closed, steps, contacts)
         lift = float(d.xpos[body, 2]) - z0
         return LiftResult(lift > LIFT_SUCCESS, lift, closed, steps, contacts)

@@ -1,0 +1,67 @@
+"""Where the hand lives inside a compiled MuJoCo model, and the small state operations on it.
+
+Shared by the single-object grasp world (``hgc.sim.grasp_trial``) and the scene world
+(``hgc.sim.scene_grasp``): both embed the hand's MJCF (``hgc.hand.mjcf``) unprefixed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hgc.geometry import matrix_to_quat
+from hgc.hand import Hand
+
+
+@dataclass(frozen=True)
+class HandIndex:
+    """Indices of the hand in a model.
+
+    palm_body: body id of the palm. root_qpos: qpos address of the palm's free joint.
+    finger_qpos, finger_dof: (20,) int qpos / dof addresses in ``hand.joint_names`` order.
+    ctrl_index: (15,) int actuator ids in ``hand.actuator_names`` order; ctrl_lo/hi their ranges.
+    hand_body: (nbody,) bool, True for the hand's bodies.
+    """
+
+    palm_body: int
+    root_qpos: int
+    finger_qpos: np.ndarray
+    finger_dof: np.ndarray
+    ctrl_index: np.ndarray
+    ctrl_lo: np.ndarray
+    ctrl_hi: np.ndarray
+    hand_body: np.ndarray
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, hand: Hand) -> HandIndex:
+        ctrl = np.array([model.actuator(n).id for n in hand.actuator_names])
+        body = np.zeros(model.nbody, dtype=bool)
+        body[[model.body(n).id for n in hand.link_names]] = True
+        lo, hi = model.actuator_ctrlrange[ctrl].T
+        return cls(palm_body=model.body("palm").id, root_qpos=int(model.jnt_qposadr[model.joint("root").id]),
+                   finger_qpos=np.array([model.joint(n).qposadr[0] for n in hand.joint_names]),
+                   finger_dof=np.array([model.joint(n).dofadr[0] for n in hand.joint_names]),
+                   ctrl_index=ctrl, ctrl_lo=lo.copy(), ctrl_hi=hi.copy(), hand_body=body)
+
+    def place(self, d: mujoco.MjData, palm_pose: np.ndarray, joints: np.ndarray) -> None:
+        """Palm (free joint and wrist mocap) at ``palm_pose`` (4, 4, world), fingers at ``joints`` (20,)."""
+        t, q = palm_pose[:3, 3], matrix_to_quat(palm_pose[:3, :3])
+        d.qpos[self.root_qpos:self.root_qpos + 3] = t
+        d.qpos[self.root_qpos + 3:self.root_qpos + 7] = q
+        d.qpos[self.finger_qpos] = joints
+        d.mocap_pos[0], d.mocap_quat[0] = t, q
+
+    def contacts_with(self, model: mujoco.MjModel, d: mujoco.MjData, body: int) -> int:
+        """Number of active contacts between the hand and ``body``."""
+        if d.ncon == 0:
+            return 0
+        b = model.geom_bodyid[d.contact.geom[: d.ncon]]
+        touch = ((b[:, 0] == body) & self.hand_body[b[:, 1]]) | ((b[:, 1] == body) & self.hand_body[b[:, 0]])
+        return int(np.sum(touch))
+
+
+def unstable(d: mujoco.MjData) -> bool:
+    """MuJoCo hit a NaN/huge acceleration (it then resets the state: the run is void)."""
+    return d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
