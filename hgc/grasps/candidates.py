@@ -88,23 +88,17 @@ def palm_rotations(approach: np.ndarray, angle: np.ndarray) -> np.ndarray:
 
 
 ACTIVE_FINGER_MOTION = np.deg2rad(1.0)  # rad; a finger whose preset moves less is a bystander
-FINGER_TIP_OFFSET = 0.027  # m, fingertip beyond the distal joint (hgc.hand.hit_dlr2.DISTAL_LENGTH)
 
 
 def closing_points(hand: Hand) -> np.ndarray:
     """(5, 3) float m, palm frame: per type, the mean fingertip position at the final
     preset over the thumb and every finger that moves between init and final."""
     out = []
-    links = hand.link_names
     for t in hand.grasp_types.values():
-        L = hand.link_poses(np.eye(4), t.final)
-        tips = []
-        for k, finger in enumerate(("thumb", "fore", "middle", "ring", "little")):
-            moves = np.abs(t.final[4 * k:4 * k + 4] - t.init[4 * k:4 * k + 4]).max() > ACTIVE_FINGER_MOTION
-            if finger == "thumb" or moves:
-                T = L[links.index(f"{finger}_distal")]
-                tips.append(T[:3, 3] + T[:3, 1] * FINGER_TIP_OFFSET)
-        out.append(np.mean(tips, axis=0))
+        tips = hand.fingertip_positions(np.eye(4), t.final)[0]  # (5, 3), thumb first
+        moves = np.abs(t.final - t.init).reshape(5, 4).max(axis=1) > ACTIVE_FINGER_MOTION
+        moves[0] = True  # the thumb always takes part
+        out.append(tips[moves].mean(axis=0))
     return np.array(out)
 
 

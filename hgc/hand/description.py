@@ -74,6 +74,7 @@ class HandDescription:
     couplings: tuple[Coupling, ...]
     actuator_kp: dict[str, float]  # N*m/rad per actuated joint
     actuator_force: dict[str, float]  # N*m, symmetric force limit per actuated joint
+    fingertips: tuple[tuple[str, float], ...]  # per finger, thumb first: (distal link, tip offset along its +y, m)
     palm_center: np.ndarray  # (3,) m, palm frame: centre of the palm's inner face
     approach_axis: np.ndarray  # (3,) unit, palm frame: direction the palm faces
 

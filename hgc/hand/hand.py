@@ -84,6 +84,14 @@ class Hand:
         """(B, G, 4, 4) world poses of every collision geom."""
         return geom_poses(self.description, palm_pose, joints)
 
+    def fingertip_positions(self, palm_pose: np.ndarray, joints: np.ndarray) -> np.ndarray:
+        """(B, 5, 3) world positions of the fingertips (thumb first) for (B, 4, 4) poses and (B, 20) joints."""
+        links = self.link_poses(np.asarray(palm_pose).reshape(-1, 4, 4), np.asarray(joints).reshape(-1, 20))
+        idx = [self.link_names.index(name) for name, _ in self.description.fingertips]
+        offset = np.array([o for _, o in self.description.fingertips])
+        T = links[:, idx]
+        return T[..., :3, 3] + T[..., :3, 1] * offset[None, :, None]
+
     @cached_property
     def link_names(self) -> list[str]:
         return [lk.name for lk in self.description.links]

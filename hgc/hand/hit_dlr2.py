@@ -156,6 +156,7 @@ def build_hit_dlr2() -> HandDescription:
         couplings=tuple(Coupling(f"{f}_tip", f"{f}_out", 1.0) for f in FINGERS),
         actuator_kp=kp,
         actuator_force=force,
+        fingertips=tuple((f"{f}_distal", DISTAL_LENGTH) for f in FINGERS),
         palm_center=np.array([PALM_CENTER[0], 0.05, inner_face_z]),
         approach_axis=np.array([0.0, 0.0, 1.0]),
     )

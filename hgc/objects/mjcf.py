@@ -13,14 +13,15 @@ from collections.abc import Sequence
 import numpy as np
 import trimesh
 
+from hgc.hand.mjcf import OBJECT_CONAFFINITY, OBJECT_CONTYPE
 from hgc.objects.record import ObjectRecord
 
 CONDIM = 4  # sliding + torsional friction: what grasp trials need to resist twisting
 FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling (MuJoCo's defaults for the last two)
-# Collision bits (the hand uses contype=1, conaffinity=2, see hgc.hand.mjcf): with 2/3 an object
-# touches the hand, other objects and a default plane (1/1), and hand links skip each other.
-CONTYPE = 2
-CONAFFINITY = 3
+# Collision bits, defined with the hand's (contype 1, conaffinity 2): with 2/3 an object touches
+# the hand, other objects, the table and a default plane (1/1), and hand links skip each other.
+CONTYPE = OBJECT_CONTYPE
+CONAFFINITY = OBJECT_CONAFFINITY
 COLLISION_GROUP = 3  # geom group of collision parts (hidden in the viewer by default)
 VISUAL_GROUP = 1  # geom group of the optional visual mesh
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from hgc.config import ScenesConfig
 from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
+from hgc.hand.mjcf import OBJECT_CONAFFINITY, OBJECT_CONTYPE
 from hgc.objects.mjcf import object_mjcf
 
 TIMESTEP = 0.002  # s, as in the grasp trials
@@ -76,8 +77,8 @@ def scene_mjcf(records: Sequence, poses: np.ndarray, table_half_extent: float, e
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1" directional="true"/>
     <geom name="table" type="box" size="{h} {h} {TABLE_THICKNESS / 2}" pos="0 0 {-TABLE_THICKNESS / 2}"
-          contype="2" conaffinity="3" condim="{TABLE_CONDIM}" friction="{TABLE_FRICTION}" rgba="0.55 0.45 0.35 1"
-          group="0"/>
+          contype="{OBJECT_CONTYPE}" conaffinity="{OBJECT_CONAFFINITY}" condim="{TABLE_CONDIM}"
+          friction="{TABLE_FRICTION}" rgba="0.55 0.45 0.35 1" group="0"/>
 {chr(10).join(bodies)}
 {hand_body}
 {extra_worldbody}

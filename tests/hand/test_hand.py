@@ -155,3 +155,17 @@ def test_bad_presets_are_rejected_with_the_file_named(tmp_path):
         load_hand("hit_dlr2", presets=uncoupled)
     with pytest.raises(ValueError, match="unknown hand"):
         load_hand("shadow")
+
+
+def test_fingertips_are_the_distal_link_ends(hand):
+    """Fingertip = distal joint + 27 mm along the distal link, checked against MuJoCo's frames."""
+    m = mujoco.MjModel.from_xml_string(hand.to_mjcf())
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(4)
+    pose, q = random_pose(rng), random_joints(hand, rng)
+    _mujoco_state(hand, m, d, pose, q)
+    tips = hand.fingertip_positions(pose, q)[0]
+    for k, finger in enumerate(["thumb", "fore", "middle", "ring", "little"]):
+        b = d.body(f"{finger}_distal")
+        expected = b.xpos + b.xmat.reshape(3, 3)[:, 1] * 0.027
+        assert np.abs(tips[k] - expected).max() < FK_TOLERANCE
