@@ -28,7 +28,7 @@ from hgc.hand.collision import make_manager
 from hgc.io.grasps import read_object_grasps
 from hgc.objects.collision import fcl_objects
 from hgc.sim.drop import TABLE_THICKNESS
-from hgc.sim.grasp_trial import MAX_SLIP, MAX_TURN
+from hgc.sim.grasp_trial import KEEP_SLIP, KEEP_TURN
 
 NUM_TYPES = 5
 
@@ -54,8 +54,8 @@ class ObjectLabels:
 
 
 def grasp_score(displacement: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """Stability score of successful trials: 1 - max(slip / MAX_SLIP, turn / MAX_TURN), in (0, 1]."""
-    return 1.0 - np.maximum(np.asarray(displacement) / MAX_SLIP, np.asarray(rotation) / MAX_TURN)
+    """Stability score of successful trials: 1 - max(slip / KEEP_SLIP, turn / KEEP_TURN), in [0, 1]."""
+    return 1.0 - np.maximum(np.asarray(displacement) / KEEP_SLIP, np.asarray(rotation) / KEEP_TURN)
 
 
 def table_fcl(table_half_extent: float) -> fcl.CollisionObject:

@@ -14,8 +14,11 @@ palm pose in the object frame is used as is. Protocol, per trial:
    ``HOLD_SQUEEZE`` further along the closing direction so the fingers press firmly.
 4. **Shake**: the wrist moves along three orthogonal axes and turns about them (sines of
    different frequencies, amplitude ``SHAKE_TRANSLATION`` / ``SHAKE_ROTATION``).
-5. **Success** if, at the end, the object moved less than ``MAX_SLIP`` / ``MAX_TURN``
-   relative to the palm since the start of the hold and still touches the hand.
+5. **Success** if, at the end, the object moved less than ``KEEP_SLIP`` / ``KEEP_TURN``
+   relative to the palm since the start of the hold and still touches the hand. These
+   are stricter than the ``MAX_SLIP`` / ``MAX_TURN`` that count an object as lost, so a
+   kept grasp has a margin: re-checks (other shake axes, a heavier object) pass
+   ``keep=(MAX_SLIP, MAX_TURN)`` and judge by the loss thresholds.
    A trial ends early once its outcome is decided (no contact after closing, or slipping
    beyond the thresholds).
 
@@ -49,6 +52,11 @@ SHAKE_ROTATION = np.deg2rad(8.0)  # rad amplitude per axis
 SHAKE_FREQUENCIES = (2.5, 3.75, 5.0)  # Hz, one per axis; peak acceleration ~0.4-1.5 g
 MAX_SLIP = 0.015  # m, object translation relative to the palm that counts as lost
 MAX_TURN = np.deg2rad(15.0)  # rad, object rotation relative to the palm that counts as lost
+# A grasp is kept only with a margin below the loss thresholds. Measured on the smoke
+# cylinder/box/torus: keeping at 1.5 cm / 15 deg gives 90% that still hold a 1.5x heavier
+# object; keeping at 1.0 cm / 10 deg gives 95% (and 100% under other shake axes).
+KEEP_SLIP = 0.010  # m
+KEEP_TURN = np.deg2rad(10.0)  # rad
 _CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])  # q * this = conjugate of a unit quaternion
 GRAVITY = 9.81  # m/s^2, magnitude of the applied weight
 
@@ -58,7 +66,8 @@ class TrialResult:
     """Outcome of one trial. ``joints`` (20,) rad recorded when the fingers stalled."""
 
     success: bool
-    outcome: str  # "held", "no_contact", "slipped", "dropped", "unstable"
+    outcome: str  # "held", "loose" (held, but moved more than the keep margin), "no_contact", "slipped",
+    # "dropped", "unstable"
     joints: np.ndarray
     closing_steps: int
     steps: int
@@ -111,7 +120,7 @@ class GraspWorld:
         return dt, 2.0 * float(np.arccos(min(c, 1.0)))
 
     def run(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int,
-            shake_axes: np.ndarray | None = None) -> TrialResult:
+            shake_axes: np.ndarray | None = None, keep: tuple[float, float] = (KEEP_SLIP, KEEP_TURN)) -> TrialResult:
         """One trial from a fresh state.
 
         Args:
@@ -120,6 +129,7 @@ class GraspWorld:
             type_index: grasp type 0-4.
             shake_axes: (3, 3) float rotation whose columns are the shake axes (world);
                 identity (world x, y, z) by default.
+            keep: (m, rad) final slip and turn below which the trial succeeds.
         """
         m, hand = self.model, self.hand
         gt = hand.grasp_type(type_index)
@@ -161,10 +171,13 @@ class GraspWorld:
         moved, turned = self._moved(start, self._relative(d))
         if self._contacts(d) == 0:
             return TrialResult(False, "dropped", joints, closing_steps, steps, contacts, moved, turned)
+        if moved > keep[0] or turned > keep[1]:
+            return TrialResult(False, "loose", joints, closing_steps, steps, contacts, moved, turned)
         return TrialResult(True, "held", joints, closing_steps, steps, contacts, moved, turned)
 
     def run_many(self, palm_poses: np.ndarray, types: np.ndarray, threads: int = 1,
-                 shake_axes: np.ndarray | None = None) -> list[TrialResult]:
+                 shake_axes: np.ndarray | None = None,
+                 keep: tuple[float, float] = (KEEP_SLIP, KEEP_TURN)) -> list[TrialResult]:
         """Trials for (K, 4, 4) palm poses and (K,) types, in input order.
 
         With ``threads`` > 1, each thread keeps its own MjData and takes the next trial when
@@ -173,14 +186,14 @@ class GraspWorld:
         K = len(types)
         if threads <= 1:
             d = mujoco.MjData(self.model)
-            return [self.run(d, palm_poses[i], int(types[i]), shake_axes) for i in range(K)]
+            return [self.run(d, palm_poses[i], int(types[i]), shake_axes, keep) for i in range(K)]
         local = threading.local()
 
         def one(i: int) -> TrialResult:
             d = getattr(local, "data", None)
             if d is None:
                 d = local.data = mujoco.MjData(self.model)
-            return self.run(d, palm_poses[i], int(types[i]), shake_axes)
+            return self.run(d, palm_poses[i], int(types[i]), shake_axes, keep)
 
         with ThreadPoolExecutor(threads) as pool:
             return list(pool.map(one, range(K)))

@@ -17,10 +17,11 @@ from hgc.grasps.synthesis import make_world, plan_trials
 from hgc.hand import GraspType, Hand, load_hand
 from hgc.objects import build_object, plan_library
 from hgc.objects.collision import fcl_objects
-from hgc.sim.grasp_trial import random_rotation
+from hgc.sim.grasp_trial import MAX_SLIP, MAX_TURN, random_rotation
 
 FAMILIES = ("cylinder", "box", "torus")
 ROBUST_RATE = 0.9  # the bound for re-simulated successful grasps
+LOST = (MAX_SLIP, MAX_TURN)  # re-checks judge by the loss thresholds, not the keep margin
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +61,7 @@ def test_successful_grasps_hold_under_other_shake_directions(hand, synthesized):
     for rec, good in _successes(synthesized):
         world = make_world(hand, rec)
         d = mujoco.MjData(world.model)
-        held += [world.run(d, P, int(t), shake_axes=random_rotation(rng)).success
+        held += [world.run(d, P, int(t), shake_axes=random_rotation(rng), keep=LOST).success
                  for P, t in zip(good.palm_poses(), good.type, strict=True)]
     assert len(held) >= 10 and np.mean(held) >= ROBUST_RATE, f"{np.mean(held):.2f} of {len(held)}"
 
@@ -69,7 +70,7 @@ def test_successful_grasps_hold_a_heavier_object(hand, synthesized):
     held = []
     for rec, good in _successes(synthesized):
         world = make_world(hand, rec, mass_scale=1.5)
-        held += [r.success for r in world.run_many(good.palm_poses(), good.type, threads=2)]
+        held += [r.success for r in world.run_many(good.palm_poses(), good.type, threads=2, keep=LOST)]
     assert len(held) >= 10 and np.mean(held) >= ROBUST_RATE, f"{np.mean(held):.2f} of {len(held)}"
 
 

@@ -34,7 +34,7 @@ def test_every_family_with_the_hand_steps_cleanly(one_per_family):
         m.opt.gravity[:] = (0, 0, -9.81)  # the object falls past / onto the hand
         d.mocap_pos[0] = (0.0, -0.05, 0.0)  # palm just beside the object
         lo, hi = m.actuator_ctrlrange.T
-        for k in range(int(2.0 / m.opt.timestep) // 50):
+        for _ in range(int(2.0 / m.opt.timestep) // 50):
             d.ctrl[:] = rng.uniform(lo, hi)
             mujoco.mj_step(m, d, nstep=50)
         bad = [mujoco.mjtWarning(i).name for i in range(len(d.warning)) if d.warning[i].number]
