@@ -15,7 +15,7 @@ import numpy as np
 from hgc.config import Config
 from hgc.hand import Hand
 from hgc.io.grasps import grasp_object_ids
-from hgc.io.scenes import SceneView
+from hgc.io.scenes import SceneView, write_scene_batch
 from hgc.labels.broadcast import broadcast_labels
 from hgc.labels.scene_grasps import label_scene
 from hgc.objects import ObjectLibrary
@@ -122,8 +122,6 @@ def make_batch(root, hand: Hand, library: ObjectLibrary, split: str, batch: int,
     Returns counts for the summary: scenes, views, points, labelled points, positives per
     type, and seconds per stage.
     """
-    from hgc.io.scenes import write_scene_batch
-
     total = cfg.scenes.train_scenes if split == "train" else cfg.scenes.test_scenes
     views, times = [], []
     for k in batch_scenes(total, cfg.scenes.scenes_per_batch, batch):
