@@ -20,15 +20,13 @@ from hgc.io.grasps import read_object_grasps
 from hgc.objects import ObjectLibrary
 from hgc.objects.mjcf import object_mjcf
 from hgc.sim.grasp_trial import GraspWorld
-from hgc.sim.render import render_views
+from hgc.sim.render import render_views, save_png
 
 VIEWS = [(45.0, -25.0), (225.0, -25.0)]  # (azimuth, elevation) deg
 TILE = 260  # px
 
 
 def object_figure(root, object_id: str, out: Path) -> Path | None:
-    from PIL import Image
-
     hand = load_hand()
     record = ObjectLibrary(root).get(object_id)
     t = read_object_grasps(root, object_id)
@@ -49,10 +47,7 @@ def object_figure(root, object_id: str, out: Path) -> Path | None:
         imgs = render_views(world.model, d, lookat=center, distance=0.5, views=VIEWS,
                             width=TILE, height=TILE)
         columns.append(np.concatenate(imgs, axis=0))
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"grasps_{object_id}.png"
-    Image.fromarray(np.concatenate(columns, axis=1)).save(path)
-    return path
+    return save_png(np.concatenate(columns, axis=1), out / f"grasps_{object_id}.png")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from hgc.hand import Hand, load_hand
-from hgc.sim.render import render_views
+from hgc.sim.render import render_views, save_png
 
 VIEWS = [(0.0, -5.0), (150.0, -30.0)]  # (azimuth, elevation) deg: side view (curl), 3/4 view
 
@@ -31,15 +31,10 @@ def posed_images(hand: Hand, joints: np.ndarray, size: int = 360) -> list[np.nda
 
 
 def save_type_figure(hand: Hand, type_name: str, out: Path) -> Path:
-    from PIL import Image
-
     t = hand.grasp_types[type_name]
     cols = [posed_images(hand, t.init), posed_images(hand, t.final)]
     rows = [np.concatenate([cols[0][v], cols[1][v]], axis=1) for v in range(len(VIEWS))]
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"hand_{type_name}.png"
-    Image.fromarray(np.concatenate(rows, axis=0)).save(path)
-    return path
+    return save_png(np.concatenate(rows, axis=0), out / f"hand_{type_name}.png")
 
 
 def main(argv: list[str] | None = None) -> None:

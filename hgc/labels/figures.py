@@ -19,14 +19,12 @@ from hgc.hand import load_hand
 from hgc.io.scenes import SceneStore
 from hgc.objects import ObjectLibrary
 from hgc.sim.drop import scene_mjcf
-from hgc.sim.render import render_views
+from hgc.sim.render import render_views, save_png
 
 TYPE_COLOURS = ["#e41a1c", "#ff7f00", "#984ea3", "#4daf4a", "#377eb8"]  # one per grasp type
 
 
 def scene_figure(root, view, table_half_extent: float, out: Path) -> Path:
-    from PIL import Image
-
     lib = ObjectLibrary(root)
     records = [lib.get(oid) for oid, _ in view.objects]
     poses = np.stack([p for _, p in view.objects])
@@ -38,9 +36,7 @@ def scene_figure(root, view, table_half_extent: float, out: Path) -> Path:
     el = -float(np.degrees(np.arctan2(eye[2], np.linalg.norm(eye[:2]))))
     imgs = render_views(model, data, lookat=(0.0, 0.0, 0.0), distance=float(np.linalg.norm(eye)),
                         views=[(az, el), (90.0, -89.0)], width=480, height=360)
-    path = out / f"scene_{view.view_id}.png"
-    Image.fromarray(np.concatenate(imgs, axis=1)).save(path)
-    return path
+    return save_png(np.concatenate(imgs, axis=1), out / f"scene_{view.view_id}.png")
 
 
 def cloud_figure(view, type_names: list[str], out: Path) -> Path:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 
@@ -30,3 +32,13 @@ def render_views(model: mujoco.MjModel, data: mujoco.MjData, lookat, distance: f
             r.update_scene(data, camera=cam)
             out.append(r.render().copy())
     return out
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write an (H, W, 3) uint8 image as PNG, creating the folder; returns the path."""
+    from PIL import Image
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(image).save(path)
+    return path
