@@ -1,5 +1,5 @@
 # The paper's scale (Li et al., ICRA 2022, section IV): 179+ objects, 512 points each.
-# Meant for a cluster (see docs/orchestration.md); far beyond one laptop.
+# Meant for a cluster: far beyond one laptop (scale-out on Dask is not wired yet).
 run:
   seed: 0
   workers: 16
