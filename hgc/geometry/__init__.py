@@ -6,6 +6,7 @@ from hgc.geometry.transforms import (
     matrix_to_quat,
     quat_multiply,
     quat_to_matrix,
+    random_rotation,
     transform_points,
 )
 
@@ -15,5 +16,6 @@ __all__ = [
     "matrix_to_quat",
     "quat_multiply",
     "quat_to_matrix",
+    "random_rotation",
     "transform_points",
 ]

@@ -126,6 +126,12 @@ def axis_angle_to_matrix(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return out
 
 
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """(3, 3) uniformly random rotation (normalised Gaussian quaternion), drawn from ``rng``."""
+    q = rng.normal(size=4)
+    return quat_to_matrix(q / np.linalg.norm(q))
+
+
 def make_pose(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """4x4 poses from rotations and translations.
 

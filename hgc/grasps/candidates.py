@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hgc.geometry import make_pose, matrix_to_quat
+from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
 from hgc.geometry.sampling import even_surface_points
 from hgc.hand import Hand
 
@@ -51,8 +51,6 @@ class GraspCandidates:
 
     def palm_poses(self) -> np.ndarray:
         """(K, 4, 4) float palm -> object frame."""
-        from hgc.geometry import quat_to_matrix
-
         return make_pose(quat_to_matrix(self.quaternion), self.position)
 
 
@@ -139,7 +137,7 @@ def collision_free(hand: Hand, cands: GraspCandidates, object_parts: list) -> np
 
     collider = hand.collider()
     manager = make_manager(object_parts)
-    init = np.stack([t.init for t in hand.grasp_types.values()])[cands.type]
+    init = hand.init_joints(cands.type)
     poses = hand.geom_poses(cands.palm_poses(), init)  # (K, G, 4, 4)
     ok = np.ones(len(cands), dtype=bool)
     for k in range(len(cands)):

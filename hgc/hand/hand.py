@@ -53,6 +53,10 @@ class Hand:
             return self.grasp_types[key]
         return list(self.grasp_types.values())[int(key)]
 
+    def init_joints(self, types: np.ndarray) -> np.ndarray:
+        """(K, 20) initial presets (radians) for (K,) grasp-type indices."""
+        return np.stack([t.init for t in self.grasp_types.values()])[np.asarray(types, dtype=int)]
+
     def couple(self, joints: np.ndarray) -> np.ndarray:
         """Joint vectors with every follower joint set from its leader (TIP = OUT).
 

@@ -96,7 +96,7 @@ def label_object(root, hand: Hand, object_id: str, pose: np.ndarray,
         joints = np.asarray(t["joints"].to_pylist(), dtype=float)[sel]
         palm = pose[None] @ make_pose(quat_to_matrix(quat), pos)  # (K, 4, 4) palm -> world
         row = np.searchsorted(point_ids, pid)
-        init = np.stack([g.init for g in hand.grasp_types.values()])[typ]
+        init = hand.init_joints(typ)
         # Candidates in order: by (point, type), best score first; the first free one wins.
         order = np.lexsort((-score, typ, row))
         manager = make_manager(obstacles)

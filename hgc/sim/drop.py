@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from hgc.config import ScenesConfig
-from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
+from hgc.geometry import make_pose, matrix_to_quat, random_rotation
 from hgc.hand.mjcf import OBJECT_CONAFFINITY, OBJECT_CONTYPE
 from hgc.objects.mjcf import object_mjcf
 
@@ -88,11 +88,6 @@ def scene_mjcf(records: Sequence, poses: np.ndarray, table_half_extent: float, e
 """
 
 
-def _random_rotation(rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=4)
-    return quat_to_matrix(q / np.linalg.norm(q))
-
-
 def initial_poses(records: Sequence, cfg: ScenesConfig, rng: np.random.Generator) -> np.ndarray:
     """Random drop poses (m, 4, 4) whose bounding spheres do not overlap.
 
@@ -123,7 +118,7 @@ def initial_poses(records: Sequence, cfg: ScenesConfig, rng: np.random.Generator
                     break
                 z += 0.02  # crowded: try a little higher
             centers[i] = c
-    return np.stack([make_pose(_random_rotation(rng), centers[i]) for i in range(m)])
+    return np.stack([make_pose(random_rotation(rng), centers[i]) for i in range(m)])
 
 
 def _object_poses(model: mujoco.MjModel, data: mujoco.MjData, m: int) -> np.ndarray:

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_multiply, quat_to_matrix
+from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_multiply
 from hgc.hand import Hand
 from hgc.sim.hand_state import HandIndex, unstable
 
@@ -240,9 +240,3 @@ def shake_trajectory(R: np.ndarray, t: np.ndarray, shake_axes: np.ndarray | None
     axis = np.where(angle[:, None] > 0, rotvec, [0.0, 0.0, 1.0])
     dR = axis_angle_to_matrix(axis, angle)
     return t + shift, matrix_to_quat(dR @ R)
-
-
-def random_rotation(rng: np.random.Generator) -> np.ndarray:
-    """(3, 3) uniformly random rotation (for other shake directions)."""
-    q = rng.normal(size=4)
-    return quat_to_matrix(q / np.linalg.norm(q))

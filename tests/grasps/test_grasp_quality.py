@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from hgc.config import load_config
-from hgc.geometry import axis_angle_to_matrix, make_pose
+from hgc.geometry import axis_angle_to_matrix, make_pose, random_rotation
 from hgc.grasps.candidates import collision_free, make_candidates
 from hgc.grasps.synthesis import make_world, plan_trials
 from hgc.hand import GraspType, Hand, load_hand
 from hgc.objects import build_object, plan_library
 from hgc.objects.collision import fcl_objects
-from hgc.sim.grasp_trial import MAX_SLIP, MAX_TURN, random_rotation
+from hgc.sim.grasp_trial import MAX_SLIP, MAX_TURN
 
 FAMILIES = ("cylinder", "box", "torus")
 ROBUST_RATE = 0.9  # the bound for re-simulated successful grasps
