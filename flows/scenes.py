@@ -9,7 +9,6 @@ points per view, positives per grasp type.
 
 from __future__ import annotations
 
-import math
 import time
 
 from prefect import flow, get_run_logger, task
@@ -35,8 +34,7 @@ def scenes_flow(cfg: Config, data_dir: str = "data", splits: tuple[str, ...] = (
     start = time.perf_counter()
     futures, skipped = [], 0
     for split in splits:
-        total = cfg.scenes.train_scenes if split == "train" else cfg.scenes.test_scenes
-        n_batches = math.ceil(total / cfg.scenes.scenes_per_batch)
+        total, n_batches = cfg.scenes.num_scenes(split), cfg.scenes.num_batches(split)
         done = finished_batches(data_dir, split)
         remove_partial_writes(data_dir, split)
         todo = [b for b in range(n_batches) if b not in done]

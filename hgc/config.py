@@ -163,6 +163,14 @@ class ScenesConfig:
     table_negative_rate: float = 0.05  # share of table points sampled as labelled negatives (paper: 0.05)
     label_points_per_object: int = 0  # 0: use the grasp store's surface points as they are
 
+    def num_scenes(self, split: str) -> int:
+        """Scenes of ``split`` ("train" or "test")."""
+        return self.train_scenes if split == "train" else self.test_scenes
+
+    def num_batches(self, split: str) -> int:
+        """Stored batches of ``split``: its scenes cut into groups of ``scenes_per_batch``."""
+        return -(-self.num_scenes(split) // self.scenes_per_batch)
+
     def __post_init__(self) -> None:
         _require(self.train_scenes >= 0, "scenes.train_scenes", "must be >= 0")
         _require(self.test_scenes >= 0, "scenes.test_scenes", "must be >= 0")

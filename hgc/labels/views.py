@@ -122,7 +122,7 @@ def make_batch(root, hand: Hand, library: ObjectLibrary, split: str, batch: int,
     Returns counts for the summary: scenes, views, points, labelled points, positives per
     type, and seconds per stage.
     """
-    total = cfg.scenes.train_scenes if split == "train" else cfg.scenes.test_scenes
+    total = cfg.scenes.num_scenes(split)
     views, times = [], []
     for k in batch_scenes(total, cfg.scenes.scenes_per_batch, batch):
         v, t = make_scene_views(root, hand, library, split, k, cfg)

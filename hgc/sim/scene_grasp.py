@@ -23,7 +23,7 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.sim.drop import scene_mjcf
-from hgc.sim.grasp_trial import CLOSE_MAX_STEPS, close_until_stall, squeeze_targets
+from hgc.sim.grasp_trial import close_until_stall, squeeze_targets
 from hgc.sim.hand_state import HandIndex, unstable
 
 SETTLE_STEPS = 20  # steps with the open hand placed, before closing
@@ -84,7 +84,7 @@ class SceneGraspWorld:
         mujoco.mj_step(m, d, nstep=SETTLE_STEPS)
         target = gt.final if joints is None else hand.couple(np.asarray(joints, dtype=float))
         d.ctrl[idx.ctrl_index] = np.clip(hand.actuator_targets(target), idx.ctrl_lo, idx.ctrl_hi)
-        steps = SETTLE_STEPS + close_until_stall(m, d, idx.finger_dof, CLOSE_MAX_STEPS)
+        steps = SETTLE_STEPS + close_until_stall(m, d, idx.finger_dof)
         closed = hand.couple(d.qpos[idx.finger_qpos].copy())
         contacts = idx.contacts_with(m, d, body)
         d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, closed, idx.ctrl_lo, idx.ctrl_hi)
