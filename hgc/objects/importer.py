@@ -18,17 +18,25 @@ Repair: merge duplicate vertices, drop degenerate and duplicate faces, make wind
 consistent with outward normals, fill small holes. A mesh still not watertight keeps its
 surface for display and sampling, takes volume, mass and centre of mass from its convex
 hull, and carries a warning in its metadata.
+
+Masses: a table ``masses.csv`` or ``masses.yaml`` at the top of an import folder declares a
+mass (kg) or a density (kg/m^3) per mesh (see :func:`read_mass_table`); unlisted meshes
+take ``objects.density``. The table is checked whenever the folder is listed, so a bad row
+fails the plan before anything is built.
 """
 
 from __future__ import annotations
 
+import csv
 import logging
+import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import trimesh
+import yaml
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +50,12 @@ LAYOUT_DIRS = ("google_16k", "google_64k", "google_512k", "poisson", "tsdf", "me
 GENERIC_STEMS = frozenset({"textured", "nontextured", "model", "model_normalized", "mesh", "untitled",
                            "object", "scan"})
 NOT_WATERTIGHT_WARNING = "mesh is not watertight after repair: volume, mass and centre of mass use its convex hull"
+MASS_TABLE_NAMES = ("masses.csv", "masses.yaml", "masses.yml")  # looked up at the top of each import folder
+MASS_TABLE_FIELDS = ("file", "mass", "density", "note")  # note: free text, ignored
+# kg/m^3: a declared mass or density outside this range is a unit mistake (g for kg, g/cm^3 for
+# kg/m^3) or a wrong mesh scale, not a household object (foam packaging ~15, tungsten ~19300).
+MIN_DECLARED_DENSITY = 5.0
+MAX_DECLARED_DENSITY = 20000.0
 
 
 class MeshImportError(ValueError):
@@ -49,11 +63,27 @@ class MeshImportError(ValueError):
 
 
 @dataclass(frozen=True)
+class DeclaredMass:
+    """A mass or a density declared for one mesh in a folder's mass table (exactly one is set).
+
+    Attributes:
+        mass: kg, or None.
+        density: kg/m^3, or None.
+        where: the table and its row, e.g. ``"ycb/masses.csv line 3"`` (for messages and metadata).
+    """
+
+    mass: float | None
+    density: float | None
+    where: str
+
+
+@dataclass(frozen=True)
 class MeshSource:
-    """One mesh file found in an import folder and the object name it gives."""
+    """One mesh file found in an import folder, the object name it gives, its declared mass if any."""
 
     name: str
     path: Path
+    declared: DeclaredMass | None = None
 
 
 @dataclass
@@ -93,12 +123,19 @@ def _layout_rank(path: Path) -> tuple[int, int, str]:
 
 
 def find_mesh_files(folder: str | Path) -> list[MeshSource]:
-    """Mesh files under ``folder`` (recursive) and their object names, sorted by name.
+    """Mesh files under ``folder`` (recursive), their object names and declared masses, sorted by name.
 
     Raises:
-        MeshImportError: the folder does not exist or holds no .obj/.stl/.ply file.
+        MeshImportError: the folder does not exist or holds no .obj/.stl/.ply file, or its
+            mass table is invalid (names the table, the row and the field).
     """
     root = Path(folder)
+    sources = _find_sources(root)
+    declared = read_mass_table(root, sources)
+    return [replace(s, declared=declared.get(s.name)) for s in sources]
+
+
+def _find_sources(root: Path) -> list[MeshSource]:
     if not root.is_dir():
         raise MeshImportError(f"{root}: import folder not found (objects.import_dirs)")
     files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in MESH_SUFFIXES
@@ -204,3 +241,175 @@ def load_mesh_file(path: str | Path, units: str = "auto", min_extent: float = 0.
         if mesh.convex_hull.volume <= 0:
             raise MeshImportError(f"{path}: mesh is flat (its convex hull has no volume)")
     return ImportedMesh(mesh=mesh, watertight=watertight, units=unit, warnings=warnings)
+
+
+# --------------------------------------------------------------------------- mass table
+
+
+@dataclass(frozen=True)
+class _Row:
+    where: str  # "<table> line <n>"
+    key: str
+    mass: str
+    density: str
+
+
+def mass_table_path(folder: str | Path) -> Path | None:
+    """The mass table at the top of an import folder (one of ``MASS_TABLE_NAMES``), or None.
+
+    Raises:
+        MeshImportError: the folder holds more than one (names them).
+    """
+    found = [Path(folder) / n for n in MASS_TABLE_NAMES if (Path(folder) / n).is_file()]
+    if len(found) > 1:
+        raise MeshImportError(f"{found[0]}: {len(found)} mass tables in one folder "
+                              f"({', '.join(p.name for p in found)}); keep one")
+    return found[0] if found else None
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as e:
+        raise MeshImportError(f"{path}: cannot read mass table ({type(e).__name__}: {e})") from e
+
+
+def _csv_rows(path: Path) -> list[_Row]:
+    """Rows of ``file,mass,density[,note]`` (header first; blank lines and ``#`` lines skipped)."""
+    header: list[str] | None = None
+    rows = []
+    for n, line in enumerate(_read_text(path).splitlines(), 1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cells = [c.strip() for c in next(csv.reader([line]))]
+        if header is None:
+            header = [c.lower() for c in cells]
+            unknown = [c for c in header if c not in MASS_TABLE_FIELDS]
+            if unknown or len(set(header)) < len(header) or "file" not in header \
+                    or not {"mass", "density"} & set(header):
+                raise MeshImportError(f"{path} line {n}: header {','.join(cells)!r} must name a file column and "
+                                      "a mass (kg) and/or density (kg/m^3) column, each once (optional: note)")
+            continue
+        if len(cells) > len(header):
+            raise MeshImportError(f"{path} line {n}: {len(cells)} fields but the header has {len(header)}")
+        row = dict(zip(header, cells + [""] * (len(header) - len(cells)), strict=True))
+        rows.append(_Row(f"{path} line {n}", row["file"], row.get("mass", ""), row.get("density", "")))
+    if header is None:
+        raise MeshImportError(f"{path}: empty mass table (expected a header line such as file,mass,density)")
+    return rows
+
+
+def _yaml_rows(path: Path) -> list[_Row]:
+    """Entries ``<file>: {mass: kg}`` or ``<file>: {density: kg/m^3}`` (keys kept as written)."""
+    try:  # compose, not load: keys stay text (003_box, 011 are not numbers) and lines are known
+        root = yaml.compose(_read_text(path), Loader=yaml.SafeLoader)
+    except yaml.YAMLError as e:
+        raise MeshImportError(f"{path}: cannot parse mass table ({e})") from e
+    if root is None:
+        return []
+    if not isinstance(root, yaml.MappingNode):
+        raise MeshImportError(f"{path}: expected a mapping of file names to {{mass: kg}} or {{density: kg/m^3}}")
+    rows = []
+    for key, value in root.value:
+        where = f"{path} line {key.start_mark.line + 1}"
+        if not isinstance(key, yaml.ScalarNode):
+            raise MeshImportError(f"{where}, field file: expected a file name, got a {key.id}")
+        if not isinstance(value, yaml.MappingNode):
+            raise MeshImportError(f"{where}: expected {{mass: kg}} or {{density: kg/m^3}} after {key.value!r}")
+        fields: dict[str, str] = {}
+        for fk, fv in value.value:
+            name = str(fk.value)
+            if name not in MASS_TABLE_FIELDS[1:] or name in fields:
+                raise MeshImportError(f"{where}, field {name}: unknown or repeated field (mass, density, note)")
+            if not isinstance(fv, yaml.ScalarNode):
+                raise MeshImportError(f"{where}, field {name}: expected a number, got a {fv.id}")
+            fields[name] = "" if fv.tag == "tag:yaml.org,2002:null" else str(fv.value)
+        rows.append(_Row(where, str(key.value), fields.get("mass", ""), fields.get("density", "")))
+    return rows
+
+
+def _positive(text: str, where: str, field: str, unit: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise MeshImportError(f"{where}, field {field}: {text!r} is not a number ({unit})") from None
+    if not math.isfinite(x) or x <= 0:
+        raise MeshImportError(f"{where}, field {field}: must be a positive number ({unit}), got {text}")
+    return x
+
+
+def _declared(row: _Row, key: str) -> DeclaredMass:
+    mass, density = row.mass.strip(), row.density.strip()
+    if bool(mass) == bool(density):
+        which = "both" if mass else "neither"
+        raise MeshImportError(f"{row.where}, fields mass, density: {which} given for {key!r}; give exactly one "
+                              "(mass in kg or density in kg/m^3)")
+    if mass:
+        return DeclaredMass(_positive(mass, row.where, "mass", "kg"), None, row.where)
+    d = _positive(density, row.where, "density", "kg/m^3")
+    if not MIN_DECLARED_DENSITY <= d <= MAX_DECLARED_DENSITY:
+        raise MeshImportError(f"{row.where}, field density: {d:g} kg/m^3 is outside {MIN_DECLARED_DENSITY:g}-"
+                              f"{MAX_DECLARED_DENSITY:g} kg/m^3 (the unit is kg/m^3: water is 1000)")
+    return DeclaredMass(None, d, row.where)
+
+
+def read_mass_table(folder: str | Path, sources: list[MeshSource]) -> dict[str, DeclaredMass]:
+    """The declared masses of an import folder's meshes, by object name ({} without a table).
+
+    Table: ``masses.csv`` (header ``file,mass,density``, optional ``note`` column; one row
+    per mesh with a mass in kg or a density in kg/m^3, the other cell empty) or
+    ``masses.yaml`` (``<file>: {mass: 0.5}`` or ``<file>: {density: 700}``). ``file`` is,
+    case-insensitively, the object's name (``035_power_drill``), the mesh path relative to
+    the folder, its file name or its stem; it must pick out exactly one of ``sources``.
+
+    Raises:
+        MeshImportError: a malformed table, a file naming no mesh or several, a mesh listed
+            twice, both or neither of mass and density, a value that is not a positive number,
+            a density outside [MIN_DECLARED_DENSITY, MAX_DECLARED_DENSITY]; the message starts
+            with the table and its line and names the field.
+    """
+    root = Path(folder)
+    path = mass_table_path(root)
+    if path is None:
+        return {}
+    rows = _csv_rows(path) if path.suffix == ".csv" else _yaml_rows(path)
+    names_by_key: dict[str, set[str]] = {}
+    for s in sources:
+        for k in (s.name, s.path.relative_to(root).as_posix(), s.path.name, s.path.stem):
+            names_by_key.setdefault(k.lower(), set()).add(s.name)
+    out: dict[str, DeclaredMass] = {}
+    for row in rows:
+        key = row.key.strip().replace("\\", "/")
+        names = sorted(names_by_key.get(key.lower(), ()))
+        if len(names) != 1:
+            what = (f"matches {len(names)} meshes ({', '.join(names[:4])}{', ...' if len(names) > 4 else ''})"
+                    if names else f"matches no mesh in {root}")
+            raise MeshImportError(f"{row.where}, field file: {key!r} {what}; give an object name (e.g. "
+                                  f"{sources[0].name!r}) or a path relative to the folder")
+        if names[0] in out:
+            raise MeshImportError(f"{row.where}, field file: {key!r} is {names[0]!r}, already listed at "
+                                  f"{out[names[0]].where}")
+        out[names[0]] = _declared(row, key)
+    return out
+
+
+def declared_mass(source: str | Path, import_dirs: tuple[str, ...] | list[str]) -> DeclaredMass | None:
+    """The mass table entry of one imported mesh file, or None (not listed, or no table).
+
+    Args:
+        source: the mesh file (an ``ObjectSpec.source``).
+        import_dirs: the import folders (``objects.import_dirs``); the table of the folder
+            that holds ``source`` is read.
+    Raises:
+        MeshImportError: that folder's mass table is invalid (see :func:`read_mass_table`).
+    """
+    src = Path(source).expanduser().resolve()
+    for folder in import_dirs:
+        root = Path(folder).expanduser()
+        if not src.is_relative_to(root.resolve()) or mass_table_path(root) is None:
+            continue
+        for s in find_mesh_files(root):
+            if s.declared is not None and s.path.resolve() == src:
+                return s.declared
+    return None
+

@@ -10,6 +10,11 @@ import trimesh
 
 IMPORTED_FAMILY = "imported"  # family name of objects read from ``objects.import_dirs``
 SPLITS = ("train", "test")
+# Where an object's mass comes from (``ObjectRecord.mass_source``, ``mass_source`` in meta.json).
+MASS_FROM_MASS = "declared mass"  # a mass table row gave kg; inertia = the shape's at mass / volume
+MASS_FROM_DENSITY = "declared density"  # a mass table row gave kg/m^3: mass = density x volume
+MASS_FROM_DEFAULT = "default density"  # objects.density x volume (procedural and unlisted meshes)
+MASS_SOURCES = (MASS_FROM_MASS, MASS_FROM_DENSITY, MASS_FROM_DEFAULT)
 
 
 @dataclass(frozen=True)
@@ -39,13 +44,17 @@ class ObjectRecord:
         object_id, family, split, seed, source: as in :class:`ObjectSpec`.
         mesh: the visual and sampling surface (watertight unless ``warnings`` says otherwise).
         convex_parts: closed convex meshes whose union is the collision shape (same frame).
-        mass: kg (density x volume).
-        inertia: (3, 3) float, kg m^2, about the centre of mass, object-frame axes.
+        mass: kg: declared in the import folder's mass table, else density x volume.
+        inertia: (3, 3) float, kg m^2, about the centre of mass, object-frame axes (uniform
+            density mass / volume).
         volume: m^3.
         extents: (3,) float, m, axis-aligned size in the object frame.
         decomposition: "exact" (parts built with the shape) or the method that made them.
         warnings: notes for the user (e.g. "not watertight: mass from the convex hull").
-        params: drawn shape parameters (procedural) or import details (units, scale).
+        params: drawn shape parameters (procedural) or import details (units, scale), plus
+            ``density`` (kg/m^3, mass / volume) and, for a mass table entry, ``mass_table``
+            (the table and its line).
+        mass_source: one of ``MASS_SOURCES``.
     Do not modify the meshes of a record returned by ``ObjectLibrary.get`` (it is cached):
     copy them first.
     """
@@ -64,6 +73,7 @@ class ObjectRecord:
     decomposition: str = "exact"
     warnings: tuple[str, ...] = ()
     params: dict[str, Any] = field(default_factory=dict)
+    mass_source: str = MASS_FROM_DEFAULT
 
     @property
     def num_parts(self) -> int:
@@ -78,6 +88,7 @@ class ObjectRecord:
             "seed": int(self.seed),
             "source": self.source,
             "mass": float(self.mass),
+            "mass_source": self.mass_source,
             "volume": float(self.volume),
             "inertia": [[float(x) for x in row] for row in np.asarray(self.inertia)],
             "extents": [float(x) for x in self.extents],
@@ -110,4 +121,5 @@ def record_from_meta(meta: dict[str, Any], mesh: trimesh.Trimesh, parts: list[tr
         volume=float(meta["volume"]), extents=np.asarray(meta["extents"], dtype=float), seed=int(meta["seed"]),
         source=meta.get("source"), decomposition=meta.get("decomposition", "exact"),
         warnings=tuple(meta.get("warnings", ())), params=dict(meta.get("params", {})),
+        mass_source=meta.get("mass_source", MASS_FROM_DEFAULT),  # libraries built before mass tables
     )
