@@ -3,6 +3,10 @@
 Every link is a union of convex primitives (capsules, boxes), so FCL's primitive tests
 (GJK/EPA) report overlap also when a link lies entirely inside a convex object part —
 the case a surface-only mesh-vs-mesh test misses.
+
+Self-collision (:meth:`HandCollider.self_collision`) tests every pair of geoms on two
+different links except the pairs of ``HandDescription.collision_exclude`` (links that
+touch by construction), the same list MuJoCo's ``<contact><exclude>`` gets.
 """
 
 from __future__ import annotations
@@ -30,7 +34,12 @@ class HandCollider:
         self.desc = desc
         self.geoms = [g for lk in desc.links for g in lk.geoms]
         self.objects = [fcl.CollisionObject(_shape(g.kind, g.size), fcl.Transform()) for g in self.geoms]
+        self._manager = make_manager(self.objects)  # the hand's own broad phase, refitted per query
         self.names = [g.name for g in self.geoms]
+        self.geom_link = [lk.name for lk in desc.links for _ in lk.geoms]  # link of each geom
+        G = len(self.geoms)
+        self.self_pairs = [(a, b) for a in range(G) for b in range(a + 1, G)
+                           if not desc.excluded(self.geom_link[a], self.geom_link[b])]
 
     def place(self, geom_poses: np.ndarray) -> list[fcl.CollisionObject]:
         """Move every geom. geom_poses: (G, 4, 4) float geom -> world (``Hand.geom_poses``)."""
@@ -49,7 +58,18 @@ class HandCollider:
         return self.place(geom_poses(self.desc, palm_pose[None], np.asarray(joints)[None])[0])
 
     def hits(self, others: fcl.DynamicAABBTreeCollisionManager) -> bool:
-        """True if any placed hand geom overlaps (or is contained in) anything in ``others``."""
+        """True if any placed hand geom overlaps (or is contained in) anything in ``others``.
+
+        One manager-vs-manager query (both broad phases in C++); :meth:`hits_reference` is
+        the geom-by-geom version the tests compare it with.
+        """
+        self._manager.update()
+        data = fcl.CollisionData(request=fcl.CollisionRequest())
+        self._manager.collide(others, data, fcl.defaultCollisionCallback)
+        return bool(data.result.is_collision)
+
+    def hits_reference(self, others: fcl.DynamicAABBTreeCollisionManager) -> bool:
+        """Slow, obvious :meth:`hits`: each placed hand geom against ``others`` in turn."""
         for obj in self.objects:
             data = fcl.CollisionData(request=fcl.CollisionRequest())
             others.collide(obj, data, fcl.defaultCollisionCallback)
@@ -73,6 +93,34 @@ class HandCollider:
                     hits.append(name)
                     break
         return hits
+
+    def self_collision(self, palm_pose: np.ndarray, joints: np.ndarray) -> list[tuple[str, str]]:
+        """Geom-name pairs of the hand that overlap each other at this configuration.
+
+        Args:
+            palm_pose: (4, 4) float, palm -> world (m); any pose gives the same answer.
+            joints: (J,) float radians (pass TIP = OUT for the physical hand).
+        Returns:
+            (geom_a, geom_b) pairs in geom order, pairs of excluded links never included.
+        """
+        objs = self.set_configuration(palm_pose, joints)
+        request = fcl.CollisionRequest()
+        return [(self.names[a], self.names[b]) for a, b in self.self_pairs
+                if fcl.collide(objs[a], objs[b], request, fcl.CollisionResult())]
+
+    def self_penetration(self, palm_pose: np.ndarray, joints: np.ndarray) -> float:
+        """m, the deepest overlap between two hand geoms (0 when free), excluded links skipped.
+
+        Same arguments as :meth:`self_collision`; depths come from FCL's contact points.
+        """
+        objs = self.set_configuration(palm_pose, joints)
+        request = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+        depth = 0.0
+        for a, b in self.self_pairs:
+            result = fcl.CollisionResult()
+            if fcl.collide(objs[a], objs[b], request, result):
+                depth = max([depth] + [float(c.penetration_depth) for c in result.contacts])
+        return depth
 
 
 def make_manager(objects: list[fcl.CollisionObject]) -> fcl.DynamicAABBTreeCollisionManager:

@@ -12,6 +12,7 @@ sits at the link origin, its axis in the link frame.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -77,6 +78,11 @@ class HandDescription:
     fingertips: tuple[tuple[str, float], ...]  # per finger, thumb first: (distal link, tip offset along its +y, m)
     palm_center: np.ndarray  # (3,) m, palm frame: centre of the palm's inner face
     approach_axis: np.ndarray  # (3,) unit, palm frame: direction the palm faces
+    # Link-name pairs whose geoms never collide with each other: links that touch by
+    # construction (see ``geom_adjacent_links``) and pairs that overlap at every
+    # configuration. The one list that the MJCF writer (``<contact><exclude>``) and the FCL
+    # self-collision test (``HandCollider.self_collision``) both read.
+    collision_exclude: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         names = [lk.name for lk in self.links]
@@ -93,9 +99,41 @@ class HandDescription:
         for a in self.actuated:
             if a not in self.joint_names:
                 raise ValueError(f"hand {self.name}: actuated joint {a} is not a joint")
+        for pair in self.collision_exclude:
+            if len(pair) != 2 or pair[0] == pair[1] or not set(pair) <= set(names):
+                raise ValueError(f"hand {self.name}: collision_exclude entry {pair} must name two different links")
+
+    def excluded(self, link_a: str, link_b: str) -> bool:
+        """True if contacts between the two links are never checked (same link or an excluded pair)."""
+        return link_a == link_b or (link_a, link_b) in self._exclude_set
+
+    @cached_property
+    def _exclude_set(self) -> frozenset[tuple[str, str]]:
+        return frozenset(self.collision_exclude) | frozenset((b, a) for a, b in self.collision_exclude)
 
     @property
     def joint_link_index(self) -> np.ndarray:
         """(J,) int: for each joint in ``joint_names`` order, the index of its link."""
         where = {lk.joint: i for i, lk in enumerate(self.links) if lk.joint}
         return np.array([where[j] for j in self.joint_names], dtype=int)
+
+
+def geom_adjacent_links(links) -> tuple[tuple[str, str], ...]:
+    """(ancestor, link) name pairs for every link with geoms and its nearest ancestor with geoms.
+
+    Such links meet at a joint and their geoms overlap there by construction. MuJoCo skips
+    parent-child contacts on its own, but not a grandparent whose child in between has no
+    geom (the palm and a finger's proximal link, across the geometry-free ABD base link).
+
+    Args: links: sequence of :class:`Link`, topologically ordered.
+    """
+    pairs = []
+    for lk in links:
+        if not lk.geoms:
+            continue
+        p = lk.parent
+        while p >= 0 and not links[p].geoms:
+            p = links[p].parent
+        if p >= 0:
+            pairs.append((links[p].name, lk.name))
+    return tuple(pairs)

@@ -17,6 +17,8 @@ from hgc.hand import Hand, load_hand
 from hgc.sim.render import render_views, save_png
 
 VIEWS = [(0.0, -5.0), (150.0, -30.0)]  # (azimuth, elevation) deg: side view (curl), 3/4 view
+LOOKAT = (0.0, 0.07, 0.01)  # m, palm frame: between the palm and the fingertips
+DISTANCE = 0.38  # m: the whole hand (wrist end to fingertips, ~24 cm) in view
 
 
 def posed_images(hand: Hand, joints: np.ndarray, size: int = 360) -> list[np.ndarray]:
@@ -27,7 +29,7 @@ def posed_images(hand: Hand, joints: np.ndarray, size: int = 360) -> list[np.nda
     for name, q in zip(hand.joint_names, hand.couple(joints), strict=True):
         data.joint(name).qpos[0] = q
     mujoco.mj_forward(model, data)
-    return render_views(model, data, lookat=(0.0, 0.06, 0.02), distance=0.32, views=VIEWS, width=size, height=size)
+    return render_views(model, data, lookat=LOOKAT, distance=DISTANCE, views=VIEWS, width=size, height=size)
 
 
 def save_type_figure(hand: Hand, type_name: str, out: Path) -> Path:

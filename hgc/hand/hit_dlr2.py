@@ -6,15 +6,20 @@ origin sits inside the palm near the wrist.
 
 Each finger is the same module: a 2-DoF base (ABD then IN, both at the base pivot), a
 middle joint OUT 54 mm further, a distal joint TIP 25 mm after that, and a 27 mm distal
-link. TIP follows OUT 1:1. Links are capsules; the palm and wrist flange are boxes.
+link. TIP follows OUT 1:1. Every finger link is 24 mm wide (the public model's section):
+a capsule of radius 12 mm on the palmar side (the rounded surface that touches objects)
+and, on the proximal and middle links, a box behind it that gives the link its depth.
+The palm is a box tilted like the public model's front surface, with a knuckle box
+behind the finger bases, a raised thenar block and a housing for the thumb's base.
+docs/hand.md lists the remaining differences from the public model and why.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from hgc.geometry import matrix_to_quat
-from hgc.hand.description import Coupling, Geom, HandDescription, Link
+from hgc.geometry import axis_angle_to_matrix, matrix_to_quat
+from hgc.hand.description import Coupling, Geom, HandDescription, Link, geom_adjacent_links
 
 FINGERS = ("thumb", "fore", "middle", "ring", "little")
 JOINTS_PER_FINGER = ("abd", "in", "out", "tip")
@@ -22,11 +27,25 @@ JOINTS_PER_FINGER = ("abd", "in", "out", "tip")
 # Link lengths along the finger (m).
 PROXIMAL_LENGTH = 0.054  # base pivot -> middle joint
 MIDDLE_LENGTH = 0.025  # middle joint -> distal joint
-DISTAL_LENGTH = 0.027  # distal joint -> fingertip
-# Capsule radii (m): a DLR-II finger is about 2 cm wide, tapering toward the tip.
-PROXIMAL_RADIUS = 0.0095
-MIDDLE_RADIUS = 0.0090
-DISTAL_RADIUS = 0.0085
+DISTAL_LENGTH = 0.027  # distal joint -> fingertip (the tip of the distal capsule)
+# Finger section, in each link's frame (x: width, y: along the finger, z: curl / palmar side).
+# Public model's meshes (fore finger, relative to each joint): proximal y -3.8..65, z -22..+15;
+# middle y -9.8..33, z -15..+14; distal y -9.8..27, z -12..+12; all about 24 mm wide.
+FINGER_HALF_WIDTH = 0.012  # m: 24 mm wide, the radius of the proximal and middle palmar capsules
+# The distal link tapers to 22 mm (public: ~24 mm AABB of a rounded mesh) and the dorsal boxes
+# are 21 mm wide (their square edges stand in for rounded ones): with the full 24 mm the
+# flexion-axis tilts make neighbouring fingers overlap by up to 1.6 mm at the pen pinch,
+# palmar pinch, parallel extension and medium wrap presets; with these, every preset keeps
+# at least 0.5 mm between fingers.
+DISTAL_RADIUS = 0.011
+BACK_HALF_WIDTH = 0.0105
+# (start along y, palmar z, dorsal z) per link, m. A link's geometry stops at the next joint,
+# where the child's rounded start covers the joint (the public meshes overlap there; links
+# reaching past the joint would let a finger's proximal and distal links meet when it curls).
+# The same finger's proximal and distal links keep 5.9 mm apart at full flexion.
+PROXIMAL_SECTION = (-0.0038, 0.015, -0.022)
+MIDDLE_SECTION = (-0.0098, 0.014, -0.015)
+DISTAL_SECTION = (-0.0098, 0.011, -0.011)
 # Masses (kg) from the public model: ABD base, proximal, middle, distal; palm.
 LINK_MASSES = (0.0176, 0.0232, 0.0158, 0.0137)
 PALM_MASS = 0.8
@@ -59,15 +78,41 @@ KP_ABD = 4.0  # N*m/rad
 FORCE_FLEX = 1.0  # N*m
 FORCE_ABD = 0.5  # N*m
 
-PALM_HALF = (0.052, 0.050, 0.0165)  # box half extents (m)
-PALM_CENTER = (-0.0107, 0.040, -0.0285)  # box centre (m); inner face at z = -0.012
-FLANGE_HALF = (0.035, 0.015, 0.0165)  # wrist flange box below the palm (m)
-FLANGE_CENTER = (-0.0107, -0.025, -0.0285)
+# Palm (m, palm frame). The public model's palm: x -70..51, front surface at z = +12 at the
+# knuckles (y = 70) rising to +21 at the wrist end (y = -34), back at z = -50.
+PALM_X = (-0.070, 0.051)
+PALM_FRONT_WRIST = (-0.034, 0.021)  # (y, z): the front face's wrist edge
+PALM_FRONT_KNUCKLES = (0.070, 0.012)  # (y, z): the front face's knuckle edge
+PALM_THICKNESS = 0.066  # m, front to back (back face at z ~ -50 mm)
+# Behind the finger bases, between the palm's knuckle edge and the proximal links; its top
+# stays below every finger's palmar surface, so it never blocks a flexing finger.
+KNUCKLE_Y = (0.070, 0.084)
+KNUCKLE_Z = (-0.050, -0.008)
+# Thenar block under the thumb: the public model's bounds are x -3..58, y -23..73,
+# z 4..69; the part above z = 30 mm belongs to the thumb base (THUMB_HOUSING) and the
+# space under the thumb stays free so that the thumb can flex toward the palm.
+THENAR_LO = (-0.003, -0.023, 0.004)
+THENAR_HI = (0.058, 0.073, 0.030)
+# Housing of the thumb's ABD drive: a box along the ABD axis around the thumb pivot, 24 mm
+# square (a finger's width), from 10 mm below the pivot to 18 mm above it; its top corner
+# meets the public thenar bounds' far corner (x 58, y 73, z 69 mm).
+THUMB_HOUSING_BELOW = 0.010
+THUMB_HOUSING_ABOVE = 0.018
+THUMB_HOUSING_HALF = 0.012
+
+# Link pairs that overlap at every configuration within the joint limits without being
+# parent and child through geometry (those come from ``geom_adjacent_links``). None for
+# this hand: tests/hand/test_hand.py checks that every other pair is free somewhere.
+ALWAYS_TOUCHING: tuple[tuple[str, str], ...] = ()
 
 
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)
+
+
+def _quat(R: np.ndarray) -> tuple[float, float, float, float]:
+    return tuple(float(x) for x in matrix_to_quat(R))
 
 
 def _finger_frame(name: str) -> np.ndarray:
@@ -84,56 +129,73 @@ def _finger_frame(name: str) -> np.ndarray:
     return np.stack([flex, along, curl], axis=1)
 
 
-def _capsule_along_y(length: float, radius: float, name: str) -> Geom:
-    """A capsule from the link origin to ``length`` along +y (its end cap included)."""
-    half = max(length - radius, 1e-4) / 2.0  # keep the rounded tip inside ``length``
-    # Capsule axis is local z; rotate z onto y: -90 deg about x.
-    s = np.sqrt(0.5)
-    return Geom("capsule", (radius, half), (0.0, half, 0.0), (s, -s, 0.0, 0.0), name)
+def _link_geoms(name: str, length: float, section: tuple[float, float, float], r: float,
+                back: bool) -> tuple[Geom, ...]:
+    """A link's geoms in its frame: a palmar capsule of radius ``r`` from ``section[0]`` to
+    ``length`` along +y (end caps included) and, if ``back``, a dorsal box from the joint to
+    ``length`` filling the depth behind the capsule's axis."""
+    start, palmar, dorsal = section
+    axis_z = palmar - r  # the capsule's axis height: its palmar surface at ``palmar``
+    half = max(length - start - 2 * r, 1e-4) / 2.0
+    s = np.sqrt(0.5)  # capsule axis is local z; rotate z onto y: -90 deg about x
+    geoms = [Geom("capsule", (r, half), (0.0, start + r + half, axis_z), (s, -s, 0.0, 0.0), name)]
+    if back:
+        geoms.append(Geom("box", (BACK_HALF_WIDTH, length / 2.0, (axis_z - dorsal) / 2.0),
+                          (0.0, length / 2.0, (axis_z + dorsal) / 2.0), name=f"{name}_back"))
+    return tuple(geoms)
 
 
 def _finger_links(name: str) -> list[Link]:
-    R = _finger_frame(name)
-    quat = tuple(float(x) for x in matrix_to_quat(R))
+    quat = _quat(_finger_frame(name))
     base_idx_offset = 1 + 4 * FINGERS.index(name)  # link index of this finger's base
     m_base, m_prox, m_mid, m_dist = LINK_MASSES
     abd_axis = (0.0, 0.0, -1.0)  # positive ABD spreads the forefinger toward +x
     flex_axis = (1.0, 0.0, 0.0)
+    one = (1.0, 0.0, 0.0, 0.0)
     return [
-        # The base carries no geom: the proximal capsule's rounded end covers the knuckle.
+        # The base carries no geom: the proximal link's rounded start covers the knuckle.
         Link(f"{name}_base", 0, PIVOTS[name], quat, f"{name}_abd", abd_axis, m_base, ()),
-        Link(f"{name}_proximal", base_idx_offset, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0),
-             f"{name}_in", flex_axis, m_prox, (_capsule_along_y(PROXIMAL_LENGTH, PROXIMAL_RADIUS,
-                                                                f"{name}_proximal"),)),
-        Link(f"{name}_middle", base_idx_offset + 1, (0.0, PROXIMAL_LENGTH, 0.0), (1.0, 0.0, 0.0, 0.0),
-             f"{name}_out", flex_axis, m_mid, (_capsule_along_y(MIDDLE_LENGTH, MIDDLE_RADIUS,
-                                                              f"{name}_middle"),)),
-        Link(f"{name}_distal", base_idx_offset + 2, (0.0, MIDDLE_LENGTH, 0.0), (1.0, 0.0, 0.0, 0.0),
-             f"{name}_tip", flex_axis, m_dist, (_capsule_along_y(DISTAL_LENGTH, DISTAL_RADIUS,
-                                                               f"{name}_distal"),)),
+        Link(f"{name}_proximal", base_idx_offset, (0.0, 0.0, 0.0), one, f"{name}_in", flex_axis, m_prox,
+             _link_geoms(f"{name}_proximal", PROXIMAL_LENGTH, PROXIMAL_SECTION, FINGER_HALF_WIDTH, True)),
+        Link(f"{name}_middle", base_idx_offset + 1, (0.0, PROXIMAL_LENGTH, 0.0), one, f"{name}_out", flex_axis,
+             m_mid, _link_geoms(f"{name}_middle", MIDDLE_LENGTH, MIDDLE_SECTION, FINGER_HALF_WIDTH, True)),
+        Link(f"{name}_distal", base_idx_offset + 2, (0.0, MIDDLE_LENGTH, 0.0), one, f"{name}_tip", flex_axis,
+             m_dist, _link_geoms(f"{name}_distal", DISTAL_LENGTH, DISTAL_SECTION, DISTAL_RADIUS, False)),
     ]
 
 
-def _thumb_mount() -> Geom:
-    """A box from the palm's inner face up to the thumb pivot (the thumb module's housing)."""
-    top = np.array(PIVOTS["thumb"])
-    bottom = np.array([top[0] - 0.004, top[1] - 0.012, PALM_CENTER[2] + PALM_HALF[2] - 0.004])
-    axis = _unit(top - bottom)
-    # Box local z along the mount axis; local x in the palm's x-z plane.
-    x = _unit(np.cross([0.0, 1.0, 0.0], axis))
-    y = np.cross(axis, x)
-    quat = tuple(float(v) for v in matrix_to_quat(np.stack([x, y, axis], axis=1)))
-    half_len = float(np.linalg.norm(top - bottom)) / 2.0
-    center = tuple(float(v) for v in (top + bottom) / 2.0)
-    return Geom("box", (0.013, 0.013, half_len), center, quat, "thumb_mount")
+def _palm_geoms() -> tuple[Geom, ...]:
+    """Palm box (front face through the wrist and knuckle edges), knuckles, thenar, thumb housing."""
+    (y0, z0), (y1, z1) = PALM_FRONT_WRIST, PALM_FRONT_KNUCKLES
+    tilt = np.arctan2(z1 - z0, y1 - y0)  # about +x: the face descends toward the knuckles
+    R = axis_angle_to_matrix(np.array([1.0, 0.0, 0.0]), tilt)
+    normal = R[:, 2]
+    front_center = np.array([(PALM_X[0] + PALM_X[1]) / 2, (y0 + y1) / 2, (z0 + z1) / 2])
+    half = (PALM_X[1] - PALM_X[0]) / 2, np.hypot(y1 - y0, z1 - z0) / 2, PALM_THICKNESS / 2
+    palm = Geom("box", half, tuple(front_center - normal * half[2]), _quat(R), "palm")
+    knuckles = Geom("box", ((PALM_X[1] - PALM_X[0]) / 2, (KNUCKLE_Y[1] - KNUCKLE_Y[0]) / 2,
+                            (KNUCKLE_Z[1] - KNUCKLE_Z[0]) / 2),
+                    ((PALM_X[0] + PALM_X[1]) / 2, sum(KNUCKLE_Y) / 2, sum(KNUCKLE_Z) / 2), name="palm_knuckles")
+    lo, hi = np.array(THENAR_LO), np.array(THENAR_HI)
+    thenar = Geom("box", tuple((hi - lo) / 2), tuple((hi + lo) / 2), name="thenar")
+    F = _finger_frame("thumb")  # columns: flex, along, curl (= -ABD axis)
+    up = -F[:, 2]
+    Rh = np.stack([F[:, 1], F[:, 0], up], axis=1)  # (along, flex, up): right-handed
+    center = np.array(PIVOTS["thumb"]) + up * (THUMB_HOUSING_ABOVE - THUMB_HOUSING_BELOW) / 2
+    housing = Geom("box", (THUMB_HOUSING_HALF, THUMB_HOUSING_HALF, (THUMB_HOUSING_ABOVE + THUMB_HOUSING_BELOW) / 2),
+                   tuple(center), _quat(Rh), "thumb_housing")
+    return palm, knuckles, thenar, housing
+
+
+def palm_front_center() -> np.ndarray:
+    """(3,) m, palm frame: the centre of the palm box's front (inner) face."""
+    (y0, z0), (y1, z1) = PALM_FRONT_WRIST, PALM_FRONT_KNUCKLES
+    return np.array([(PALM_X[0] + PALM_X[1]) / 2, (y0 + y1) / 2, (z0 + z1) / 2])
 
 
 def build_hit_dlr2() -> HandDescription:
-    palm = Link("palm", -1, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), None, (0.0, 0.0, 1.0), PALM_MASS, (
-        Geom("box", PALM_HALF, PALM_CENTER, name="palm"),
-        Geom("box", FLANGE_HALF, FLANGE_CENTER, name="wrist_flange"),
-        _thumb_mount(),
-    ))
+    palm = Link("palm", -1, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), None, (0.0, 0.0, 1.0), PALM_MASS,
+                _palm_geoms())
     links = [palm]
     for f in FINGERS:
         links += _finger_links(f)
@@ -146,7 +208,6 @@ def build_hit_dlr2() -> HandDescription:
     actuated = tuple(f"{f}_{j}" for f in FINGERS for j in ("abd", "in", "out"))
     kp = {a: (KP_ABD if a.endswith("_abd") else KP_FLEX) for a in actuated}
     force = {a: (FORCE_ABD if a.endswith("_abd") else FORCE_FLEX) for a in actuated}
-    inner_face_z = PALM_CENTER[2] + PALM_HALF[2]
     return HandDescription(
         name="hit_dlr2",
         links=tuple(links),
@@ -157,6 +218,7 @@ def build_hit_dlr2() -> HandDescription:
         actuator_kp=kp,
         actuator_force=force,
         fingertips=tuple((f"{f}_distal", DISTAL_LENGTH) for f in FINGERS),
-        palm_center=np.array([PALM_CENTER[0], 0.05, inner_face_z]),
+        palm_center=palm_front_center(),
         approach_axis=np.array([0.0, 0.0, 1.0]),
+        collision_exclude=geom_adjacent_links(links) + ALWAYS_TOUCHING,
     )

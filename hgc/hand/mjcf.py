@@ -6,8 +6,11 @@ the world frame (6 DoF, with the weld's finite stiffness); hand bodies are gravi
 compensated, as if an arm held them. 15 position actuators drive ABD, IN and OUT of each
 finger; TIP follows OUT through an equality constraint.
 
-Collision bits: hand geoms have contype=1, conaffinity=2, so they touch objects and the
-table (contype=2, conaffinity=3) but not each other.
+Collision bits: hand geoms have contype=1, conaffinity=3, so they touch objects and the
+table (contype=2, conaffinity=3) and each other. Links that touch by construction
+(``HandDescription.collision_exclude``: parent and child through geometry, e.g. the palm and
+a proximal link across the geometry-free ABD base) are skipped by ``<contact><exclude>``:
+the ``contact`` fragment, which every model embedding the hand must include.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import numpy as np
 from hgc.hand.description import HandDescription
 
 HAND_CONTYPE = 1
-HAND_CONAFFINITY = 2
+HAND_CONAFFINITY = 3  # bit 0: other hand geoms (self-collision); bit 1: objects and the table
 OBJECT_CONTYPE = 2  # what objects and the table should use to collide with the hand
 OBJECT_CONAFFINITY = 3
 TIMESTEP = 0.002  # s; stable for the finger servos (kp / armature) and contact stiffness
@@ -29,6 +32,13 @@ WELD_SOLREF = "0.01 1"  # wrist weld: 10 ms time constant, critically damped
 COUPLING_SOLREF = "0.005 1"  # TIP = OUT coupling: stiffer than contacts
 FRICTION = "1 0.005 0.0001"  # sliding, torsional, rolling
 CONDIM = 4  # sliding + torsional friction, needed to resist object spin in a pinch
+# Stiff hand contacts: a 4 ms time constant (2 timesteps, MuJoCo's stable minimum) instead of
+# the default 20 ms, and a high solmix so the hand's values win when mixed with an object's
+# or the table's. Measured on kept grasps: a finger pressed at the servo force limit sinks
+# 0.2 mm (p95 0.3 mm) into its object instead of 3-4 mm, so stored grasps are physical.
+CONTACT_SOLREF = "0.004 1"
+CONTACT_SOLIMP = "0.95 0.99 0.001"
+CONTACT_SOLMIX = 100.0
 
 
 def _f(v) -> str:
@@ -50,6 +60,7 @@ class HandMJCF:
     worldbody: str
     actuator: str
     equality: str
+    contact: str  # <exclude> children of a <contact> section
     prefix: str
 
     def document(self, model_name: str, extra_worldbody: str = "", extra_asset: str = "",
@@ -77,6 +88,9 @@ class HandMJCF:
   <equality>
 {self.equality}
   </equality>
+  <contact>
+{self.contact}
+  </contact>
 </mujoco>
 """
 
@@ -93,7 +107,8 @@ def hand_mjcf(desc: HandDescription, prefix: str = "",
     default = f"""    <default class="{P}hand">
       <joint type="hinge" damping="{JOINT_DAMPING}" armature="{JOINT_ARMATURE}"/>
       <geom contype="{HAND_CONTYPE}" conaffinity="{HAND_CONAFFINITY}" condim="{CONDIM}"
-            friction="{FRICTION}" rgba="0.75 0.75 0.8 1"/>
+            friction="{FRICTION}" solref="{CONTACT_SOLREF}" solimp="{CONTACT_SOLIMP}"
+            solmix="{CONTACT_SOLMIX:g}" rgba="0.75 0.75 0.8 1"/>
     </default>"""
     children: dict[int, list[int]] = {}
     for i, lk in enumerate(desc.links):
@@ -139,4 +154,7 @@ def hand_mjcf(desc: HandDescription, prefix: str = "",
          f'solref="{WELD_SOLREF}"/>']
         + [f'    <joint name="{P}couple_{c.follower}" joint1="{P}{c.follower}" joint2="{P}{c.leader}" '
            f'polycoef="0 {c.ratio:.6g} 0 0 0" solref="{COUPLING_SOLREF}"/>' for c in desc.couplings])
-    return HandMJCF(default=default, worldbody=worldbody, actuator=actuator, equality=equality, prefix=P)
+    contact = "\n".join(f'    <exclude name="{P}exclude_{a}_{b}" body1="{P}{a}" body2="{P}{b}"/>'
+                        for a, b in desc.collision_exclude)
+    return HandMJCF(default=default, worldbody=worldbody, actuator=actuator, equality=equality,
+                    contact=contact, prefix=P)

@@ -18,8 +18,9 @@ from hgc.objects.record import ObjectRecord
 
 CONDIM = 4  # sliding + torsional friction: what grasp trials need to resist twisting
 FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling (MuJoCo's defaults for the last two)
-# Collision bits, defined with the hand's (contype 1, conaffinity 2): with 2/3 an object touches
-# the hand, other objects, the table and a default plane (1/1), and hand links skip each other.
+# Collision bits, defined with the hand's (contype 1, conaffinity 3): with 2/3 an object touches
+# the hand, other objects, the table and a default plane (1/1); hand links also touch each
+# other, except the pairs the hand's <contact><exclude> lists (hgc.hand.mjcf).
 CONTYPE = OBJECT_CONTYPE
 CONAFFINITY = OBJECT_CONAFFINITY
 COLLISION_GROUP = 3  # geom group of collision parts (hidden in the viewer by default)

@@ -130,7 +130,8 @@ def test_collision_far_touching_and_fully_contained(hand):
     around = _box([0.5, 0.5, 0.5], make_pose(np.eye(3), [0, 0.05, 0]))
     assert coll.collides(palm, q, [around])
     # A hand geom, e.g. the palm box, is reported even when it holds a small object fully inside it.
-    inside = _box([0.002, 0.002, 0.002], make_pose(np.eye(3), [-0.0107, 0.04, -0.0285]))
+    palm_box = next(g for g in hand.description.links[0].geoms if g.name == "palm")
+    inside = _box([0.002, 0.002, 0.002], make_pose(np.eye(3), palm_box.pos))
     assert coll.colliding_geoms(palm, q, [inside]) == ["palm"]
 
 
@@ -169,3 +170,188 @@ def test_fingertips_are_the_distal_link_ends(hand):
         b = d.body(f"{finger}_distal")
         expected = b.xpos + b.xmat.reshape(3, 3)[:, 1] * 0.027
         assert np.abs(tips[k] - expected).max() < FK_TOLERANCE
+
+
+# ---------------------------------------------------------------- self-collision
+DEPTH_MARGIN = 5e-4  # m: FCL and MuJoCo are compared only where the overlap or gap is clearer than this
+SHALLOW = 2e-3  # m: penetration depths agree within 0.3 mm up to this depth (measured: 0.1 mm)
+
+
+def _posed(hand, m, d, joints):
+    mujoco.mj_resetData(m, d)
+    for name, q in zip(hand.joint_names, joints, strict=True):
+        d.joint(name).qpos[0] = q
+    mujoco.mj_forward(m, d)
+
+
+def _hand_pairs(m, d, min_depth=0.0):
+    """Sorted geom-name pairs of MuJoCo contacts between two hand geoms deeper than ``min_depth`` (m)."""
+    return {tuple(sorted((m.geom(c.geom1).name, m.geom(c.geom2).name)))
+            for c in d.contact[: d.ncon] if c.dist < -min_depth}
+
+
+def _with(hand, joints, **deg):
+    q = np.array(joints, dtype=float)
+    for name, v in deg.items():
+        q[hand.joint_names.index(name)] = np.deg2rad(v)
+    return hand.couple(q)
+
+
+def _links_of(hand, pairs):
+    link = {g.name: lk.name for lk in hand.description.links for g in lk.geoms}
+    return {tuple(sorted((link[a], link[b]))) for a, b in pairs}
+
+
+@pytest.fixture(scope="module")
+def mj(hand):
+    m = mujoco.MjModel.from_xml_string(hand.to_mjcf())
+    return m, mujoco.MjData(m)
+
+
+def test_every_model_embedding_the_hand_excludes_the_touching_links(hand, mj):
+    from hgc.sim.drop import scene_mjcf
+
+    desc = hand.description
+    # The palm and each proximal link meet across the geometry-free ABD base; each link and its child.
+    assert ("palm", "fore_proximal") in desc.collision_exclude
+    assert ("thumb_middle", "thumb_distal") in desc.collision_exclude
+    assert len(desc.collision_exclude) == 15
+    m, _ = mj
+    assert m.nexclude == len(desc.collision_exclude)
+    scene = mujoco.MjModel.from_xml_string(scene_mjcf([], np.zeros((0, 4, 4)), 0.3, hand=hand.mjcf_parts()))
+    assert scene.nexclude == len(desc.collision_exclude)
+    prefixed = hand.mjcf_parts(prefix="h_").document("prefixed")
+    assert mujoco.MjModel.from_xml_string(prefixed).nexclude == len(desc.collision_exclude)
+
+
+def test_no_self_collision_at_any_preset(hand, mj):
+    m, d = mj
+    coll = hand.collider()
+    for t in hand.grasp_types.values():
+        for which in ("init", "final"):
+            q = getattr(t, which)
+            _posed(hand, m, d, q)
+            assert _hand_pairs(m, d) == set(), f"{t.name}.{which}: MuJoCo self-contacts"
+            assert coll.self_collision(np.eye(4), q) == [], f"{t.name}.{which}: FCL self-collision"
+            assert coll.self_penetration(np.eye(4), q) == 0.0
+
+
+def test_fingers_driven_into_each_other_touch_in_mujoco(hand, mj):
+    """Servoing two neighbours toward each other, or the thumb past the pen-pinch tip contact, makes contact."""
+    m, d = mj
+    cases = [
+        # fore spreads toward the middle finger (-15 deg), the middle finger toward the fore (+15 deg)
+        (hand.grasp_types["parallel_extension"].init, dict(fore_abd=-15.0, middle_abd=15.0), "fore", ("middle",)),
+        # the thumb flexes 45 deg instead of 30 into the fingertips of the pen pinch
+        (hand.grasp_types["pen_pinch"].final, dict(thumb_in=45.0), "thumb", ("fore", "middle")),
+    ]
+    for start, change, a, b in cases:
+        _posed(hand, m, d, start)
+        d.ctrl[:] = hand.actuator_targets(_with(hand, start, **change))
+        touched = set()
+        for _ in range(int(0.5 / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+            touched |= _links_of(hand, _hand_pairs(m, d))
+        fingers = {tuple(sorted(lk.split("_")[0] for lk in p)) for p in touched}
+        assert any(a in f and set(f) & set(b) for f in fingers), f"{change}: no {a}-{b} contact ({touched})"
+        assert all(not hand.description.excluded(*p) for p in touched)
+
+
+def test_fcl_self_collision_agrees_with_mujoco(hand, mj):
+    m, d = mj
+    coll = hand.collider()
+    rng = np.random.default_rng(5)
+    pe, pen = hand.grasp_types["parallel_extension"].init, hand.grasp_types["pen_pinch"].final
+    configs = [pe, pen,
+               _with(hand, pe, fore_abd=-15.0, middle_abd=15.0),  # proximal links crossed
+               _with(hand, pen, thumb_in=45.0),  # thumb tip pushed through the fingertips
+               _with(hand, pe, ring_abd=12.0, little_abd=-10.0)]  # ring and little spread apart: free
+    presets = [getattr(t, w) for t in hand.grasp_types.values() for w in ("init", "final")]
+    lo, hi = hand.joint_limits.T
+    configs += presets + [hand.couple(np.clip(p + rng.normal(0, np.deg2rad(3), 20), lo, hi)) for p in presets]
+    configs += list(random_joints(hand, rng, 20))  # uniform joints: nearly always some fingers cross
+    compared = colliding = 0
+    for q in configs:
+        pose = random_pose(rng)  # the answer does not depend on where the hand is
+        fcl_pairs = {tuple(sorted(p)) for p in coll.self_collision(pose, q)}
+        _posed(hand, m, d, q)
+        near = {tuple(sorted((m.geom(c.geom1).name, m.geom(c.geom2).name)))
+                for c in d.contact[: d.ncon] if abs(c.dist) < DEPTH_MARGIN}
+        mj_pairs = _hand_pairs(m, d)
+        assert fcl_pairs - near == mj_pairs - near
+        # Excluded links are never reported, by either.
+        assert all(not hand.description.excluded(*p) for p in _links_of(hand, fcl_pairs | mj_pairs))
+        depth = coll.self_penetration(pose, q)
+        assert (depth > 0) == bool(fcl_pairs)
+        deepest = -min([c.dist for c in d.contact[: d.ncon]], default=0.0)
+        if 0.0 < deepest < SHALLOW:  # deep crossings: FCL's EPA and MuJoCo's depths part ways (cm apart at 2 cm)
+            assert abs(depth - deepest) < 3e-4
+        compared += 1
+        colliding += bool(mj_pairs)
+    assert colliding >= 5 and compared - colliding >= 5  # both kinds were seen
+    # The palm and the proximal links overlap at the knuckles at every configuration: excluded.
+    objs = coll.set_configuration(np.eye(4), pe)
+    knuckles, fore = coll.names.index("palm_knuckles"), coll.names.index("fore_proximal")
+    assert fcl.collide(objs[knuckles], objs[fore], fcl.CollisionRequest(), fcl.CollisionResult())
+    assert coll.self_collision(np.eye(4), pe) == []
+
+
+def test_palm_front_face_lies_at_the_public_models_height(hand):
+    """The palm's front face: z = 12 mm at the knuckle edge (y = 70 mm), 21 mm at the wrist end."""
+    coll = hand.collider()
+    q = hand.grasp_types["parallel_extension"].init
+    np.testing.assert_allclose(hand.palm_center, [-0.0095, 0.018, 0.0165], atol=1e-9)
+    gap = 0.0015  # m, the probe box's distance from the face (it is 2 mm wide)
+    for y in (-0.025, 0.018, 0.060):  # near the wrist, the centre, near the knuckles (away from the thenar)
+        face_z = 0.021 + (y + 0.034) * (0.012 - 0.021) / 0.104
+        x = -0.035
+        outside = _box([0.001] * 3, make_pose(np.eye(3), [x, y, face_z + 0.001 + gap]))
+        inside = _box([0.001] * 3, make_pose(np.eye(3), [x, y, face_z + 0.001 - gap]))
+        assert coll.colliding_geoms(np.eye(4), q, [outside]) == [], f"y = {y}: a box in front of the palm collides"
+        assert coll.colliding_geoms(np.eye(4), q, [inside]) == ["palm"], f"y = {y}: a box in the palm is free"
+    # The thenar block stands above the face on the thumb side, up to z = 30 mm.
+    assert coll.colliding_geoms(np.eye(4), q, [_box([0.001] * 3, make_pose(np.eye(3), [0.03, 0.0, 0.028]))]) == [
+        "thenar"]
+
+
+def test_only_links_that_touch_by_construction_are_excluded(hand):
+    """Every pair left out of collision_exclude is free at some configuration; a finger's
+    proximal and distal links never meet, even fully curled."""
+    coll = hand.collider()
+    link = dict(zip(coll.names, coll.geom_link, strict=True))
+    rng = np.random.default_rng(6)
+    always = None
+    for q in random_joints(hand, rng, 200):
+        hit = {tuple(sorted((link[a], link[b]))) for a, b in coll.self_collision(np.eye(4), q)}
+        always = hit if always is None else always & hit
+    assert always == set()
+    lo, hi = hand.joint_limits.T
+    for out in np.linspace(lo[2], hi[2], 25):  # OUT = TIP of every finger, other joints at their minimum
+        q = lo.copy()
+        q[2::4] = out
+        pairs = _links_of(hand, coll.self_collision(np.eye(4), hand.couple(q)))
+        assert not any(a.split("_")[0] == b.split("_")[0] for a, b in pairs), pairs
+
+
+def test_fast_hit_test_matches_the_geom_by_geom_reference():
+    """HandCollider.hits (one manager-vs-manager query) == hits_reference on random poses."""
+    import fcl
+
+    from hgc.geometry import make_pose, random_rotation
+    from hgc.hand.collision import make_manager
+
+    hand = load_hand()
+    collider = hand.collider()
+    rng = np.random.default_rng(5)
+    boxes = [fcl.CollisionObject(fcl.Box(0.04, 0.06, 0.05),
+                                 fcl.Transform(random_rotation(rng), rng.uniform(-0.2, 0.2, 3))) for _ in range(12)]
+    others = make_manager(boxes)
+    hits = []
+    for _ in range(150):
+        pose = make_pose(random_rotation(rng), rng.uniform(-0.25, 0.25, 3))
+        q = hand.grasp_type(int(rng.integers(5))).init
+        collider.set_configuration(pose, q)
+        fast, slow = collider.hits(others), collider.hits_reference(others)
+        assert fast == slow
+        hits.append(fast)
+    assert 10 < sum(hits) < 140  # both outcomes are exercised
