@@ -8,8 +8,9 @@ Figures:
   only), and held_step_rate: mj_step in a closed grasp with no Python in the loop.
 - step_ratio = (mean steps per trial x trials/s) / raw_step_rate: the share of wall time
   spent in MuJoCo (1.0 = no Python overhead).
-- scaling_2_workers: trials/s with 2 threads / with 1 thread (mj_step releases the GIL).
-- peak_rss_mb: peak resident memory of this process (all workers are threads in it).
+- scaling_2_workers: trials/s with 2 worker processes (``hgc.parallel``, as the flows run
+  them) / with 1, each worker given an equal share of the trials (pool warmed up first).
+- peak_rss_mb: peak resident memory of this process (the workers are separate processes).
 Ends with one line of JSON.
 """
 
@@ -23,6 +24,7 @@ import time
 import mujoco
 import numpy as np
 
+from hgc import parallel
 from hgc.config import load_config
 from hgc.grasps.synthesis import make_world, plan_trials
 from hgc.hand import load_hand
@@ -42,6 +44,19 @@ class StepTimer:
         self.inner(m, d, nstep=nstep)
         self.seconds += time.perf_counter() - t
         self.steps += nstep
+
+
+_WORLDS: dict = {}
+
+
+def _trials_in_worker(job) -> int:
+    """Run a share of the trials in a worker process (the world is built once per process)."""
+    config, family, poses, types = job
+    if family not in _WORLDS:
+        cfg = load_config(config)
+        spec = next(s for s in plan_library(cfg, cfg.run.seed) if s.family == family)
+        _WORLDS[family] = make_world(load_hand(cfg.hand.name), build_object(spec, cfg))
+    return len(_WORLDS[family].run_many(poses, types))
 
 
 def main() -> None:
@@ -67,7 +82,7 @@ def main() -> None:
     mujoco.mj_step = timer
     try:
         t0 = time.perf_counter()
-        results = world.run_many(poses, types, threads=1)
+        results = world.run_many(poses, types)
         wall1 = time.perf_counter() - t0
     finally:
         mujoco.mj_step = timer.inner
@@ -86,10 +101,17 @@ def main() -> None:
         mujoco.mj_step(world.model, d, nstep=1000)
         held_rates.append(1000 / (time.perf_counter() - t0))
 
-    # 2 threads.
-    t0 = time.perf_counter()
-    world.run_many(poses, types, threads=2)
-    rate2 = len(results) / (time.perf_counter() - t0)
+    # Worker processes: 1 vs 2, each on its share of the same trials.
+    rates = {}
+    for workers in (1, 2):
+        pool = parallel.worker_pool(workers)
+        list(pool.map(_trials_in_worker, [(args.config, args.family, poses[:2], types[:2])] * workers))  # warm-up
+        shares = [(args.config, args.family, poses[w::workers], types[w::workers]) for w in range(workers)]
+        t0 = time.perf_counter()
+        done = sum(pool.map(_trials_in_worker, shares))
+        rates[workers] = done / (time.perf_counter() - t0)
+    parallel.shutdown()
+    rate2 = rates[2]
 
     figures = {
         "trials_per_s_per_core": round(rate1, 1),
@@ -98,7 +120,8 @@ def main() -> None:
         "held_step_rate": round(float(np.mean(held_rates))) if held_rates else None,
         "step_ratio": round(float(ratio), 3),
         "trials_per_s_2_workers": round(rate2, 1),
-        "scaling_2_workers": round(rate2 / rate1, 2),
+        "trials_per_s_1_worker": round(rates[1], 1),
+        "scaling_2_workers": round(rates[2] / rates[1], 2),
         "success_rate": round(float(np.mean([r.success for r in results])), 3),
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
     }

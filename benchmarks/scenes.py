@@ -33,7 +33,7 @@ def main() -> None:
     for k in range(args.scenes):
         t0 = time.perf_counter()
         # Scene indices far from the stored ones, so the figures are fresh draws.
-        views, t = make_scene_views(args.data_dir, hand, lib, "train", 10_000 + k, cfg)
+        views, t, _ = make_scene_views(args.data_dir, hand, lib, "train", 10_000 + k, cfg)
         walls.append(time.perf_counter() - t0)
         rows.append((t.drop, t.render, t.label))
         positives.append(sum(int(v.graspable.any(1).sum()) for v in views) / len(views))

@@ -23,7 +23,7 @@ grasps:
   depths: [0.015, 0.03, 0.045]
   angles: 6
   types: [0, 1, 2, 3, 4]
-  max_trials_per_object: 2000   # of ~23k candidates, after the FCL pre-filter
+  max_trials_per_object: 800    # of ~23k candidates, after the FCL pre-filter (~9 min for 36 objects)
   trials_per_chunk: 500
 scenes:
   train_scenes: 40
@@ -32,9 +32,14 @@ scenes:
   objects_per_scene: 10
   layout: dense
   table_half_extent: 0.4
+  pile_extent: 0.3         # dense: the pile's square (walls while dropping)
+  spread_extent: 0.45      # structured: objects rest apart in this square
+  region_jitter: 0.0
+  crop_extent: 0.45        # views: region + crop_margin per side, at most this (dense 0.35, structured 0.45)
+  crop_margin: 0.025
   drop_height: [0.1, 0.35]
-  max_settle_time: 4.0
-  settle_speed: 0.02
+  max_settle_time: 8.0
+  settle_speed: 0.05
   max_resamples: 5
   num_views: 4
   width: 640
@@ -48,4 +53,5 @@ scenes:
   workspace: 0.5
   label_radius: 0.005
   table_negative_rate: 0.05
-  label_points_per_object: 0
+  trials_per_object: 50    # in-scene executions per object (labels come from these)
+  max_approach_tilt: 90.0  # side grasps of standing objects included

@@ -24,3 +24,4 @@ scenes:
   width: 160
   height: 120
   points_per_view: 2000
+  trials_per_object: 60

@@ -3,8 +3,9 @@
     python -m flows.grasps [--config conf/default.yaml] [--set grasps.points_per_object=64]
 
 One task per object (trials stored in chunks, so a killed run loses only the chunk in
-flight); objects whose chunks are all on disk are skipped. Ends with a success-rate table
-per object and type, printed and saved as a Prefect artifact.
+flight); objects whose chunks are all on disk are skipped. Each task's trials run in a
+worker process (``hgc.parallel``: ``run.workers`` of them), so the tasks scale past the GIL.
+Ends with a success-rate table per object and type, printed and saved as a Prefect artifact.
 """
 
 from __future__ import annotations
@@ -16,19 +17,17 @@ from prefect.artifacts import create_markdown_artifact
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.cli import StageArgs, make_parser, run_main
+from hgc import parallel
 from hgc.config import Config
 from hgc.grasps.summary import format_table, markdown_table, success_table
-from hgc.grasps.synthesis import object_finished, synthesize_object
+from hgc.grasps.synthesis import object_finished, synthesize_stored_object
 from hgc.hand import load_hand
 from hgc.objects import ObjectLibrary
 
 
 @task(retries=1, retry_delay_seconds=2, task_run_name="grasps-{object_id}")
 def synthesize_task(data_dir: str, object_id: str, cfg: Config) -> dict:
-    logger = get_run_logger()
-    record = ObjectLibrary(data_dir).get(object_id)
-    return synthesize_object(data_dir, load_hand(cfg.hand.name), record, cfg.grasps, cfg.run.seed,
-                             log=logger.info)
+    return parallel.submit(synthesize_stored_object, data_dir, object_id, cfg, workers=cfg.run.workers).result()
 
 
 @flow(name="hgc-grasps")

@@ -2,8 +2,9 @@
 
     python -m flows.scenes [--config conf/default.yaml] [--split all|train|test]
 
-One task per batch of ``scenes.scenes_per_batch`` scenes; each batch is stored whole or
-not at all, and finished batches are skipped on a rerun. Ends with a summary: views,
+One task per batch of ``scenes.scenes_per_batch`` scenes, run in a worker process
+(``hgc.parallel``); each batch is stored whole or not at all, and finished batches are
+skipped on a rerun. Ends with a summary: views,
 points per view, positives per grasp type.
 """
 
@@ -15,17 +16,17 @@ from prefect import flow, get_run_logger, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.cli import StageArgs, make_parser, run_main
+from hgc import parallel
 from hgc.config import Config
 from hgc.hand import load_hand
 from hgc.io.scenes import finished_batches, remove_partial_writes
-from hgc.labels.views import make_batch, scene_object_pool
+from hgc.labels.views import make_stored_batch, scene_object_pool
 from hgc.objects import ObjectLibrary
 
 
 @task(retries=1, retry_delay_seconds=2, task_run_name="scenes-{split}-{batch}")
 def batch_task(data_dir: str, split: str, batch: int, cfg: Config) -> dict:
-    logger = get_run_logger()
-    return make_batch(data_dir, load_hand(cfg.hand.name), ObjectLibrary(data_dir), split, batch, cfg, log=logger.info)
+    return parallel.submit(make_stored_batch, data_dir, split, batch, cfg, workers=cfg.run.workers).result()
 
 
 @flow(name="hgc-scenes")

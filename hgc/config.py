@@ -143,17 +143,26 @@ class ScenesConfig:
     test_scenes: int = 10  # scenes from the test (novel) split, for evaluation
     scenes_per_batch: int = 5  # scenes per task and per stored shard (the unit lost if killed)
     objects_per_scene: int = 10
-    layout: Literal["dense", "structured"] = "dense"  # pile near the centre, or spread on a grid
+    layout: Literal["dense", "structured"] = "dense"  # a touching pile, or objects resting apart
     table_half_extent: float = 0.4  # m, half side of the square table top
+    # The objects' region: a square on the table around the region centre (hgc/sim/drop.py).
+    pile_extent: float = 0.3  # m, side of the square the dense layout piles objects in (walls while dropping)
+    spread_extent: float = 0.45  # m, side of the square the structured layout spreads objects over
+    region_jitter: float = 0.0  # m, region centre drawn uniformly within +-this of the table centre in x and y
+    # Views are cropped (x, y) to the layout's region grown by crop_margin on each side, at most
+    # crop_extent wide (paper: the robot sees 45 x 45 cm): dense 35 cm, structured 45 cm by default.
+    crop_extent: float = 0.45  # m, largest side of the crop square around the region centre
+    crop_margin: float = 0.025  # m beyond the region's edge (a large value: always crop_extent)
     drop_height: tuple[float, float] = (0.1, 0.35)  # m above the table, dense layout
-    max_settle_time: float = 4.0  # s of free fall before a scene counts as not settled
-    settle_speed: float = 0.02  # m/s and rad/s: every object below both counts as at rest
+    max_settle_time: float = 8.0  # simulated s (all phases of a drop) before a draw counts as not settled
+    # m/s and rad/s: every object's mean speeds over each 50 ms check below both for 0.2 s = at rest
+    settle_speed: float = 0.05
     max_resamples: int = 5  # new draws for a scene that leaves the table or does not settle
     num_views: int = 4
     width: int = 640  # px
     height: int = 480  # px
     fovy: float = 45.0  # deg, vertical field of view
-    camera_distance: tuple[float, float] = (0.7, 1.0)  # m from the table centre
+    camera_distance: tuple[float, float] = (0.7, 1.0)  # m from the look-at point (the region centre)
     camera_elevation: tuple[float, float] = (35.0, 75.0)  # deg above the table plane
     depth_noise: float = 0.001  # m, std of Gaussian depth noise (0 = exact depth)
     renderer: Literal["auto", "gl", "raycast"] = "auto"  # auto: OpenGL if it works, else ray casting
@@ -161,7 +170,9 @@ class ScenesConfig:
     workspace: float = 0.5  # m, half side of the crop cube around the table centre (paper: 1 m cube)
     label_radius: float = 0.005  # m, KD-tree radius for broadcasting labels (paper: 5 mm)
     table_negative_rate: float = 0.05  # share of table points sampled as labelled negatives (paper: 0.05)
-    label_points_per_object: int = 0  # 0: use the grasp store's surface points as they are
+    # Labels come from grasps executed in each settled scene (hgc.labels.scene_grasps):
+    trials_per_object: int = 50  # executions per scene object, shared evenly over grasp types
+    max_approach_tilt: float = 90.0  # deg from straight down: steepest approach of new in-scene candidates
 
     def num_scenes(self, split: str) -> int:
         """Scenes of ``split`` ("train" or "test")."""
@@ -177,6 +188,13 @@ class ScenesConfig:
         _require(self.scenes_per_batch >= 1, "scenes.scenes_per_batch", "must be >= 1")
         _require(1 <= self.objects_per_scene <= 30, "scenes.objects_per_scene", "must be in [1, 30]")
         _require(self.table_half_extent > 0.1, "scenes.table_half_extent", "must be > 0.1 m")
+        for key in ("pile_extent", "spread_extent"):
+            _require(0.05 <= getattr(self, key) <= 2 * (self.table_half_extent - self.region_jitter),
+                     f"scenes.{key}", "must be >= 0.05 m and fit on the table: <= 2 * (scenes.table_half_extent - "
+                     "scenes.region_jitter)")
+        _require(self.region_jitter >= 0, "scenes.region_jitter", "must be >= 0")
+        _require(self.crop_extent > 0, "scenes.crop_extent", "must be > 0")
+        _require(self.crop_margin >= 0, "scenes.crop_margin", "must be >= 0")
         _require(0 < self.drop_height[0] < self.drop_height[1], "scenes.drop_height",
                  "must be [low, high] with 0 < low < high")
         _require(self.max_settle_time > 0, "scenes.max_settle_time", "must be > 0")
@@ -193,6 +211,8 @@ class ScenesConfig:
         _require(self.workspace > 0, "scenes.workspace", "must be > 0")
         _require(self.label_radius > 0, "scenes.label_radius", "must be > 0")
         _require(0 <= self.table_negative_rate <= 1, "scenes.table_negative_rate", "must be in [0, 1]")
+        _require(self.trials_per_object >= 1, "scenes.trials_per_object", "must be >= 1")
+        _require(0 < self.max_approach_tilt <= 90, "scenes.max_approach_tilt", "must be in (0, 90] degrees")
 
 
 @dataclass(frozen=True)

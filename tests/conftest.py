@@ -96,5 +96,5 @@ def grasp_library(tmp_path_factory):
     hand = load_hand()
     lib = ObjectLibrary(root)
     for oid in lib.ids():
-        synthesize_object(root, hand, lib.get(oid), cfg.grasps, cfg.run.seed, threads=2, log=lambda _: None)
+        synthesize_object(root, hand, lib.get(oid), cfg.grasps, cfg.run.seed, log=lambda _: None)
     return root, cfg

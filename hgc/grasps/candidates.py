@@ -10,8 +10,10 @@ For every surface point p with outward normal n, depth d, in-plane angle alpha a
   beyond the surface, into the object, the fingers close (the paper's depth, measured from
   the closing point instead of the wrist).
 
-A candidate whose hand, opened to the type's initial preset, already touches the object
-(FCL, containment included) is dropped before simulation.
+A candidate whose hand, opened to the type's initial preset, already touches the object at
+the pre-grasp (``hgc.sim.execution``: 5 cm back along the approach; FCL, containment
+included) is dropped before simulation. The depth is where the approach would end: the
+execution stops earlier at the first contact, and the store records the depth reached.
 """
 
 from __future__ import annotations
@@ -128,17 +130,21 @@ def sample_candidates(hand: Hand, mesh, num_points: int, depths, num_angles: int
 
 
 def collision_free(hand: Hand, cands: GraspCandidates, object_parts: list) -> np.ndarray:
-    """(K,) bool: the hand at each candidate's initial preset does not touch the object.
+    """(K,) bool: the open hand (initial preset) at each candidate's pre-grasp does not touch the object.
+
+    The pre-grasp is the pose ``hgc.sim.execution.APPROACH_DISTANCE`` back along the
+    approach axis, where every execution starts.
 
     Args:
-        object_parts: FCL collision objects of the object, placed in the object frame.
+        object_parts: FCL collision objects of the object (or scene), placed in its frame.
     """
     from hgc.hand.collision import make_manager
+    from hgc.sim.execution import pregrasp_pose
 
     collider = hand.collider()
     manager = make_manager(object_parts)
     init = hand.init_joints(cands.type)
-    poses = hand.geom_poses(cands.palm_poses(), init)  # (K, G, 4, 4)
+    poses = hand.geom_poses(pregrasp_pose(cands.palm_poses()), init)  # (K, G, 4, 4)
     ok = np.ones(len(cands), dtype=bool)
     for k in range(len(cands)):
         collider.place(poses[k])

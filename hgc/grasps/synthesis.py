@@ -10,13 +10,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hgc.config import GraspsConfig
+from hgc.config import Config, GraspsConfig
+from hgc.geometry import matrix_to_quat
 from hgc.grasps.candidates import GraspCandidates, collision_free, sample_candidates
 from hgc.hand import Hand
 from hgc.io.grasps import finished_chunks, read_object_stats, remove_partial_writes, trials_table, write_trials
 from hgc.objects.collision import fcl_objects
 from hgc.objects.mjcf import object_mjcf
 from hgc.rng import make_rng
+from hgc.sim.execution import APPROACH_DISTANCE
 from hgc.sim.grasp_trial import GraspWorld, TrialResult
 
 
@@ -85,17 +87,25 @@ def make_world(hand: Hand, record, mass_scale: float = 1.0) -> GraspWorld:
 
 
 def trial_columns(object_id: str, cands: GraspCandidates, results: list[TrialResult]) -> dict[str, np.ndarray]:
-    """Numpy columns of the grasp store (``hgc.io.grasps.GRASP_SCHEMA``)."""
+    """Numpy columns of the grasp store (``hgc.io.grasps.GRASP_SCHEMA``).
+
+    The stored pose is the stall state (``TrialResult.palm_in_object``), not the pose the
+    hand was sent to; ``depth`` is the depth reached (the sent depth less the part of the
+    approach the hand did not travel because it touched first).
+    """
+    stored = np.stack([r.palm_in_object for r in results]) if results else np.zeros((0, 4, 4))
+    shortfall = APPROACH_DISTANCE - np.array([r.approached for r in results], dtype=float)
     return {
         "object_id": [object_id] * len(cands),
         "point_id": cands.point_id.astype(np.int32),
         "type": cands.type.astype(np.int8),
-        "depth": cands.depth.astype(np.float32),
+        "depth": (cands.depth - shortfall).astype(np.float32),
+        "sent_depth": cands.depth.astype(np.float32),
         "angle": cands.angle.astype(np.float32),
         "point": cands.point,
         "normal": cands.normal,
-        "position": cands.position,
-        "quaternion": cands.quaternion,
+        "position": stored[:, :3, 3],
+        "quaternion": matrix_to_quat(stored[:, :3, :3]) if results else np.zeros((0, 4)),
         "joints": np.stack([r.joints for r in results]) if results else np.zeros((0, 20)),
         "success": np.array([r.success for r in results], dtype=bool),
         "outcome": np.array([r.outcome for r in results], dtype=object),
@@ -113,7 +123,7 @@ def object_finished(root, object_id: str) -> bool:
     return bool(stats) and finished_chunks(root, object_id) >= set(range(stats["chunks"]))
 
 
-def synthesize_object(root, hand: Hand, record, cfg: GraspsConfig, seed: int, threads: int = 1,
+def synthesize_object(root, hand: Hand, record, cfg: GraspsConfig, seed: int,
                       log=print) -> dict:
     """Plan, simulate and store every chunk of one object's trials not yet on disk.
 
@@ -129,9 +139,23 @@ def synthesize_object(root, hand: Hand, record, cfg: GraspsConfig, seed: int, th
         if k in done:
             continue
         cands = plan.chunk(k)
-        results = world.run_many(cands.palm_poses(), cands.type, threads=threads)
+        results = world.run_many(cands.palm_poses(), cands.type)
         write_trials(root, record.object_id, k, trials_table(trial_columns(record.object_id, cands, results)), stats)
         wins += sum(r.success for r in results)
         log(f"{record.object_id}: chunk {k + 1}/{plan.num_chunks} ({len(cands)} trials, "
             f"{sum(r.success for r in results)} held)")
     return {**stats, "object_id": record.object_id, "success": wins}
+
+
+def synthesize_stored_object(root, object_id: str, cfg: Config) -> dict:
+    """:func:`synthesize_object` for a library object named by id, loading what it needs.
+
+    The unit of work of a worker process (``hgc.parallel``): only names and the config
+    cross the process boundary. Progress lines go to stdout.
+    """
+    from hgc.hand import load_hand
+    from hgc.objects import ObjectLibrary
+
+    record = ObjectLibrary(root).get(object_id)
+    return synthesize_object(root, load_hand(cfg.hand.name), record, cfg.grasps, cfg.run.seed,
+                             log=lambda line: print(line, flush=True))

@@ -28,15 +28,16 @@ GRASP_SCHEMA = pa.schema([
     pa.field("object_id", pa.string()),
     pa.field("point_id", pa.int32()),
     pa.field("type", pa.int8()),
-    pa.field("depth", pa.float32()),  # m, closing point beyond the surface point
+    pa.field("depth", pa.float32()),  # m, closing point beyond the surface point, as reached (first contact)
+    pa.field("sent_depth", pa.float32()),  # m, the candidate's depth: where the approach would have ended
     pa.field("angle", pa.float32()),  # rad, in-plane angle about the approach
     pa.field("point", pa.list_(pa.float32(), 3)),  # m, object frame
     pa.field("normal", pa.list_(pa.float32(), 3)),  # unit, outward, object frame
-    pa.field("position", pa.list_(pa.float64(), 3)),  # m, palm origin, object frame
-    pa.field("quaternion", pa.list_(pa.float64(), 4)),  # [w, x, y, z], palm, object frame
+    pa.field("position", pa.list_(pa.float64(), 3)),  # m, palm origin at the stall, object frame
+    pa.field("quaternion", pa.list_(pa.float64(), 4)),  # [w, x, y, z], palm at the stall, object frame
     pa.field("joints", pa.list_(pa.float32(), NUM_JOINTS)),  # rad, after closing
     pa.field("success", pa.bool_()),
-    pa.field("outcome", pa.string()),  # held / no_contact / slipped / dropped
+    pa.field("outcome", pa.string()),  # held / loose / no_contact / collision / slipped / dropped / unstable
     pa.field("closing_steps", pa.int32()),
     pa.field("steps", pa.int32()),
     pa.field("contacts", pa.int16()),  # hand-object contacts after closing
@@ -53,7 +54,8 @@ def part_path(root: str | Path, object_id: str, chunk: int) -> Path:
     return object_dir(root, object_id) / f"part-{chunk:05d}.parquet"
 
 
-def _fixed(values: np.ndarray, width: int, dtype) -> pa.FixedSizeListArray:
+def fixed_list(values: np.ndarray, width: int, dtype) -> pa.FixedSizeListArray:
+    """A fixed-size-list Arrow array of ``width`` from (K, width) values."""
     flat = pa.array(np.asarray(values, dtype=dtype).reshape(-1))
     return pa.FixedSizeListArray.from_arrays(flat, width)
 
@@ -64,7 +66,7 @@ def trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
     for field in GRASP_SCHEMA:
         v = columns[field.name]
         if pa.types.is_fixed_size_list(field.type):
-            arrays.append(_fixed(v, field.type.list_size, field.type.value_type.to_pandas_dtype()))
+            arrays.append(fixed_list(v, field.type.list_size, field.type.value_type.to_pandas_dtype()))
         else:
             arrays.append(pa.array(np.asarray(v) if field.name != "object_id" else list(v), type=field.type))
     return pa.Table.from_arrays(arrays, schema=GRASP_SCHEMA)

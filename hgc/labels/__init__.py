@@ -1,6 +1,6 @@
-"""Scene labels: object grasps moved into a scene, FCL-filtered, broadcast to cloud points."""
+"""Scene labels: grasps executed in each settled scene, kept when they lift, broadcast to cloud points."""
 
 from hgc.labels.broadcast import PointLabels, broadcast_labels
-from hgc.labels.scene_grasps import ObjectLabels, grasp_score, label_scene
+from hgc.labels.scene_grasps import ObjectLabels, label_scene, lift_score
 
-__all__ = ["ObjectLabels", "PointLabels", "broadcast_labels", "grasp_score", "label_scene"]
+__all__ = ["ObjectLabels", "PointLabels", "broadcast_labels", "label_scene", "lift_score"]

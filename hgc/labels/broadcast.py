@@ -1,12 +1,13 @@
 """Point-wise labels of an observed cloud from the scene objects' labelled surface points.
 
 Rule (paper, section IV-B, with one documented change):
-- an observed point on object i takes the labels of the nearest labelled surface point of
-  the same object if it lies within ``radius`` (KD-tree; paper: r = 5 mm);
-- an object point with no labelled point within ``radius`` carries **no label**
+- an observed point on object i takes the labels of the nearest surface point of the same
+  object if it lies within ``radius`` (KD-tree; paper: r = 5 mm) and that surface point
+  is labelled (grasps were tried on it, ``ObjectLabels.labelled``);
+- an object point with no labelled surface point within ``radius`` carries **no label**
   (``labelled`` False: the loss ignores it). The paper marks such points negative; with
-  512 points per object the 5 mm balls cover only part of the surface, so a negative there
-  would often be wrong;
+  512 points per object the 5 mm balls cover only part of the surface, and not every
+  point gets trials, so a negative there would often be wrong;
 - table points: a seeded share ``table_rate`` (paper: gamma = 0.05) is labelled negative,
   the rest carry no label.
 """
@@ -62,6 +63,7 @@ def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list
             continue
         dist, nearest = cKDTree(ob.points).query(points[mine], k=1, distance_upper_bound=radius)
         hit = np.isfinite(dist)
+        hit[hit] = ob.labelled[nearest[hit]]
         dst, src = mine[hit], nearest[hit]
         labelled[dst] = True
         g[dst] = ob.graspable[src]
@@ -83,7 +85,7 @@ def broadcast_labels_reference(points, object_index, objects, radius, table_rate
             continue
         d = np.linalg.norm(objects[i].points - points[n], axis=1)
         j = int(np.argmin(d))
-        if d[j] <= radius:
+        if d[j] <= radius and objects[i].labelled[j]:
             labelled[n] = True
             ob = objects[i]
             g[n], pos[n], quat[n], joints[n], scores[n] = ob.graspable[j], ob.position[j], ob.quaternion[j], \

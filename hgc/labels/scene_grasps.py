@@ -1,18 +1,30 @@
-"""Object grasps moved into a settled scene and checked for collision with the rest of it.
+"""Grasp labels of a settled scene, found by executing grasps in the scene itself.
 
-For each scene object, its successful single-object grasps (``hgc.io.read_object_grasps``)
-are moved into the world by the object's pose. A grasp is kept when the hand touches
-neither the table nor any *other* object in two configurations:
+Grasps found in free space wrap around their object and rarely survive a table and
+neighbours (measured: 97.7% of kept single-object grasps collide once moved into a dense
+scene). So each scene object gets its labels from trials *in its scene*:
 
-- the type's **initial preset** at the grasp pose (the hand must be able to get there
-  open: execution starts from it), and
-- the **recorded joints** after closing (the grasp itself).
+1. **Proposals**, in the object frame, with the paper's parameters (surface point of the
+   object's grasp store, depth, in-plane angle, type):
+   - ``store``: the object's kept single-object grasps (``hgc.io.read_object_grasps``),
+     moved into the scene by the object's pose;
+   - ``scene``: new candidates (``hgc.grasps.candidates.make_candidates``) on the same
+     surface points whose approach points down within ``scenes.max_approach_tilt`` of
+     vertical in this scene (a hand does not come from under the table).
+2. **FCL filter**: the open hand (initial preset) must be free of the table and every
+   object at the pre-grasp, and free of the neighbours at the grasp pose. Up to
+   ``scenes.trials_per_object`` proposals pass per object, shared evenly over types, store
+   proposals first.
+3. **Execution** in MuJoCo (``hgc.sim.scene_grasp``: pre-grasp, guarded approach, close,
+   squeeze, lift 25 cm; success = the object rose > 20 cm). A collision on the approach is
+   a failure.
+4. **Label**: a lifted grasp is stored as its stall state re-expressed against the
+   object's resting pose (palm pose, joints), after one more check of the closed hand at
+   that pose (FCL, free of the neighbours and of the table below ``TABLE_TOLERANCE``).
+   Per (surface point, type) the grasp that lifted highest is kept (:func:`lift_score`).
 
-Contact with the grasped object is expected in the second and is not checked (the MuJoCo
-trial already accepted it). The approach path to the pose is not checked (as in the paper).
-
-Per (surface point, type) only the best collision-free grasp is kept, by the documented
-rule :func:`grasp_score`: the most stable trial (least slip and turn under the shake).
+A surface point is *labelled* when at least one proposal on it was checked; its types
+without a lifted grasp are negatives there.
 """
 
 from __future__ import annotations
@@ -20,30 +32,37 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import fcl
+import mujoco
 import numpy as np
 
+from hgc.config import Config
 from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
+from hgc.grasps.candidates import make_candidates
 from hgc.hand import Hand
 from hgc.hand.collision import make_manager
 from hgc.io.grasps import read_object_grasps
 from hgc.objects.collision import fcl_objects
 from hgc.sim.drop import TABLE_THICKNESS
-from hgc.sim.grasp_trial import KEEP_SLIP, KEEP_TURN
+from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
+from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
 
 NUM_TYPES = 5
+FCL_CHECKS_PER_TRIAL = 25  # proposals checked with FCL per trial granted, at most (bounds the filter's time)
 
 
 @dataclass(frozen=True)
 class ObjectLabels:
     """Label points of one scene object, world frame.
 
-    points: (P, 3) float m, the object's grasp-sampling surface points.
-    graspable: (P, 5) bool. position: (P, 5, 3) m, quaternion: (P, 5, 4) [w, x, y, z] palm
-    pose; joints: (P, 5, 20) rad; score: (P, 5) in (0, 1]; NaN where not graspable.
-    checked / kept: number of grasps tested with FCL / found collision-free.
+    points: (P, 3) float m, the object's grasp-store surface points. labelled: (P,) bool,
+    a proposal on the point was checked. graspable: (P, 5) bool. position: (P, 5, 3) m,
+    quaternion: (P, 5, 4) [w, x, y, z] palm pose; joints: (P, 5, 20) rad; score: (P, 5)
+    in (0, 1]; NaN where not graspable. checked / kept: proposals checked with FCL /
+    executions that lifted and passed the closed-hand check.
     """
 
     points: np.ndarray
+    labelled: np.ndarray
     graspable: np.ndarray
     position: np.ndarray
     quaternion: np.ndarray
@@ -53,84 +72,181 @@ class ObjectLabels:
     kept: int
 
 
-def grasp_score(displacement: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """Stability score of successful trials: 1 - max(slip / KEEP_SLIP, turn / KEEP_TURN), in [0, 1]."""
-    return 1.0 - np.maximum(np.asarray(displacement) / KEEP_SLIP, np.asarray(rotation) / KEEP_TURN)
+@dataclass(frozen=True)
+class Proposals:
+    """K grasp proposals on one object, object frame.
+
+    row: (K,) int index into the object's surface points. type: (K,) int. palm: (K, 4, 4)
+    palm -> object. depth: (K,) m. angle: (K,) rad. source: (K,) str "store" / "scene".
+    """
+
+    row: np.ndarray
+    type: np.ndarray
+    palm: np.ndarray
+    depth: np.ndarray
+    angle: np.ndarray
+    source: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.row)
 
 
-def table_fcl(table_half_extent: float) -> fcl.CollisionObject:
-    """The table box (top at z = 0) as an FCL object."""
+def lift_score(lift: np.ndarray) -> np.ndarray:
+    """Label score of a lifted grasp: the share of the wrist's lift the object followed, in (0, 1]."""
+    return np.clip(np.asarray(lift, dtype=float) / LIFT_HEIGHT, 0.0, 1.0)
+
+
+def table_fcl(table_half_extent: float, sink: float = 0.0) -> fcl.CollisionObject:
+    """The table box (top at z = -``sink``) as an FCL object; ``sink`` tolerates touching it."""
     box = fcl.Box(2 * table_half_extent, 2 * table_half_extent, TABLE_THICKNESS)
-    return fcl.CollisionObject(box, fcl.Transform(np.eye(3), np.array([0.0, 0.0, -TABLE_THICKNESS / 2])))
+    return fcl.CollisionObject(box, fcl.Transform(np.eye(3), np.array([0.0, 0.0, -TABLE_THICKNESS / 2 - sink])))
 
 
-def _surface_points(table) -> tuple[np.ndarray, np.ndarray]:
-    """Unique (point_id, point) pairs of an object's grasp table (object frame)."""
+def surface_points(table) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unique surface points of an object's grasp table: point_ids (P,), points (P, 3), normals (P, 3)."""
     pid = np.asarray(table["point_id"].to_numpy())
-    pts = np.asarray(table["point"].to_pylist(), dtype=float).reshape(-1, 3)
     ids, first = np.unique(pid, return_index=True)
-    return ids, pts[first]
+    pts = np.asarray(table["point"].to_pylist(), dtype=float).reshape(-1, 3)[first]
+    nrm = np.asarray(table["normal"].to_pylist(), dtype=float).reshape(-1, 3)[first]
+    return ids, pts, nrm
 
 
-def label_object(root, hand: Hand, object_id: str, pose: np.ndarray,
-                 obstacles: list[fcl.CollisionObject]) -> ObjectLabels:
-    """Best collision-free grasp per (surface point, type) of one object at ``pose`` (4, 4)."""
-    t = read_object_grasps(root, object_id)
-    point_ids, local_points = _surface_points(t)
-    P = len(point_ids)
-    out_g = np.zeros((P, NUM_TYPES), dtype=bool)
-    out_p = np.full((P, NUM_TYPES, 3), np.nan)
-    out_q = np.full((P, NUM_TYPES, 4), np.nan)
-    out_j = np.full((P, NUM_TYPES, 20), np.nan)
-    out_s = np.full((P, NUM_TYPES), np.nan)
-    world_points = local_points @ pose[:3, :3].T + pose[:3, 3]
-    ok = np.asarray(t["success"].to_numpy(zero_copy_only=False))
-    checked = kept = 0
-    if ok.any():
-        sel = np.flatnonzero(ok)
-        pid = np.asarray(t["point_id"].to_numpy())[sel]
-        typ = np.asarray(t["type"].to_numpy())[sel].astype(int)
-        score = grasp_score(t["displacement"].to_numpy()[sel], t["rotation"].to_numpy()[sel])
-        pos = np.asarray(t["position"].to_pylist(), dtype=float)[sel]
-        quat = np.asarray(t["quaternion"].to_pylist(), dtype=float)[sel]
-        joints = np.asarray(t["joints"].to_pylist(), dtype=float)[sel]
-        palm = pose[None] @ make_pose(quat_to_matrix(quat), pos)  # (K, 4, 4) palm -> world
-        row = np.searchsorted(point_ids, pid)
-        init = hand.init_joints(typ)
-        # Candidates in order: by (point, type), best score first; the first free one wins.
-        order = np.lexsort((-score, typ, row))
-        manager = make_manager(obstacles)
-        collider = hand.collider()
-        done = np.zeros((P, NUM_TYPES), dtype=bool)
-        for k in order:
-            r, c = row[k], typ[k]
-            if done[r, c]:
+def store_proposals(table, point_ids: np.ndarray) -> Proposals:
+    """The kept trials of an object's grasp table as proposals (their stall poses)."""
+    ok = np.flatnonzero(np.asarray(table["success"].to_numpy(zero_copy_only=False)))
+    pos = np.asarray(table["position"].to_pylist(), dtype=float)[ok].reshape(-1, 3)
+    quat = np.asarray(table["quaternion"].to_pylist(), dtype=float)[ok].reshape(-1, 4)
+    return Proposals(row=np.searchsorted(point_ids, np.asarray(table["point_id"].to_numpy())[ok]),
+                     type=np.asarray(table["type"].to_numpy())[ok].astype(int),
+                     palm=make_pose(quat_to_matrix(quat), pos) if len(ok) else np.zeros((0, 4, 4)),
+                     depth=np.asarray(table["depth"].to_numpy())[ok].astype(float),
+                     angle=np.asarray(table["angle"].to_numpy())[ok].astype(float),
+                     source=np.full(len(ok), "store"))
+
+
+def scene_proposals(hand: Hand, points: np.ndarray, normals: np.ndarray, pose: np.ndarray, cfg: Config) -> Proposals:
+    """New candidates on the surface points whose approach, in the scene, points down enough.
+
+    Args: points, normals: (P, 3) object frame. pose: (4, 4) object -> world.
+    """
+    down = (normals @ pose[:3, :3].T)[:, 2]  # approach (= -normal) . (-z) = normal . z, in the world
+    rows = np.flatnonzero(down >= np.cos(np.deg2rad(cfg.scenes.max_approach_tilt)))
+    g = cfg.grasps
+    angles = -np.pi + 2 * np.pi * np.arange(g.angles) / g.angles
+    c = make_candidates(hand, points[rows], normals[rows], g.depths, angles, g.types)
+    return Proposals(row=rows[c.point_id], type=c.type, palm=c.palm_poses(), depth=c.depth, angle=c.angle,
+                     source=np.full(len(c), "scene"))
+
+
+def _concat(a: Proposals, b: Proposals) -> Proposals:
+    return Proposals(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in Proposals.__dataclass_fields__))
+
+
+def choose_feasible(hand: Hand, props: Proposals, pose: np.ndarray, everything, neighbours, per_type: int,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Proposals that pass the FCL filter, up to ``per_type`` per type (store proposals first).
+
+    Args:
+        pose: (4, 4) object -> world. everything / neighbours: FCL managers of the table and
+            all objects / of the other objects only.
+    Returns: accepted (A,) int indices into ``props``; checked (len(props),) bool.
+    """
+    collider = hand.collider()
+    checked = np.zeros(len(props), dtype=bool)
+    accepted = []
+    for t in np.unique(props.type):
+        mine = np.flatnonzero(props.type == t)
+        order = np.concatenate([rng.permutation(mine[props.source[mine] == s]) for s in ("store", "scene")])
+        order = order[: per_type * FCL_CHECKS_PER_TRIAL]
+        world = pose[None] @ props.palm[order]
+        init = hand.init_joints(props.type[order])
+        pre_geoms = hand.geom_poses(pregrasp_pose(world), init)  # (n, G, 4, 4), one FK for the batch
+        at_geoms = hand.geom_poses(world, init)
+        took = 0
+        for n, k in enumerate(order):
+            checked[k] = True
+            collider.place(pre_geoms[n])
+            if collider.hits(everything):
                 continue
-            checked += 1
-            free = True
-            for q in (init[k], joints[k]):
-                collider.set_configuration(palm[k], q)
-                if collider.hits(manager):
-                    free = False
-                    break
-            if not free:
+            collider.place(at_geoms[n])
+            if collider.hits(neighbours):
                 continue
-            kept += 1
-            done[r, c] = True
-            out_g[r, c] = True
-            out_p[r, c] = palm[k, :3, 3]
-            out_q[r, c] = matrix_to_quat(palm[k, :3, :3])
-            out_j[r, c] = joints[k]
-            out_s[r, c] = score[k]
-    return ObjectLabels(world_points, out_g, out_p, out_q, out_j, out_s, checked, kept)
+            accepted.append(k)
+            took += 1
+            if took == per_type:
+                break
+    return np.array(sorted(accepted), dtype=int), checked
 
 
-def label_scene(root, hand: Hand, records: list, poses: np.ndarray, table_half_extent: float) -> list[ObjectLabels]:
-    """Labels of every object of a settled scene (records and poses in scene order)."""
+def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config, scene_id: str,
+                rng: np.random.Generator) -> tuple[list[ObjectLabels], dict[str, list]]:
+    """Labels of every object of a settled scene, and the columns of its trials (``SCENE_TRIAL_SCHEMA``).
+
+    Args:
+        records, poses: scene objects in scene order and their (m, 4, 4) object -> world poses.
+    """
+    sc = cfg.scenes
+    world = SceneGraspWorld(hand, records, poses, sc.table_half_extent)
+    d = mujoco.MjData(world.model)
     parts = [fcl_objects(rec, T) for rec, T in zip(records, poses, strict=True)]
-    table = table_fcl(table_half_extent)
+    table = table_fcl(sc.table_half_extent)
+    resting_table = table_fcl(sc.table_half_extent, sink=TABLE_TOLERANCE)
+    collider = hand.collider()
+    per_type = max(sc.trials_per_object // len(cfg.grasps.types), 1)
+    trials: dict[str, list] = {k: [] for k in ("scene_id", "object_index", "object_id", "source", "point_id",
+                                               "type", "depth", "angle", "position", "quaternion", "joints",
+                                               "success", "outcome", "lift", "steps")}
     out = []
     for i, rec in enumerate(records):
-        obstacles = [table] + [o for j, objs in enumerate(parts) if j != i for o in objs]
-        out.append(label_object(root, hand, rec.object_id, poses[i], obstacles))
-    return out
+        store = read_object_grasps(root, rec.object_id)
+        point_ids, points, normals = surface_points(store)
+        props = _concat(store_proposals(store, point_ids), scene_proposals(hand, points, normals, poses[i], cfg))
+        others = [o for j, objs in enumerate(parts) if j != i for o in objs]
+        pick, checked = choose_feasible(hand, props, poses[i], make_manager([table, *parts[i], *others]),
+                                        make_manager(others) if others else make_manager([]), per_type, rng)
+        obstacles = make_manager([resting_table, *others])
+        P = len(point_ids)
+        lab = _empty_labels(P)
+        lab["labelled"][props.row[checked]] = True
+        kept = 0
+        for k in pick:
+            sent = poses[i] @ props.palm[k]
+            r = world.execute(d, sent, int(props.type[k]), i)
+            stored = poses[i] @ r.palm_in_object
+            ok = r.success
+            if ok:  # the closed hand at the stored pose: clear of the neighbours and the table
+                collider.set_configuration(stored, r.joints)
+                ok = not collider.hits(obstacles)
+            shortfall = APPROACH_DISTANCE - r.approached
+            _append(trials, scene_id=scene_id, object_index=i, object_id=rec.object_id, source=props.source[k],
+                    point_id=int(point_ids[props.row[k]]), type=int(props.type[k]),
+                    depth=float(props.depth[k] - shortfall), angle=float(props.angle[k]),
+                    position=r.palm_in_object[:3, 3], quaternion=matrix_to_quat(r.palm_in_object[:3, :3]),
+                    joints=r.joints, success=bool(ok),
+                    outcome=r.outcome if (ok or not r.success) else "closed_collides",
+                    lift=float(r.lift), steps=int(r.steps))
+            if not ok:
+                continue
+            kept += 1
+            row, c, score = props.row[k], int(props.type[k]), float(lift_score(r.lift))
+            if lab["graspable"][row, c] and lab["score"][row, c] >= score:
+                continue
+            lab["graspable"][row, c] = True
+            lab["position"][row, c] = stored[:3, 3]
+            lab["quaternion"][row, c] = matrix_to_quat(stored[:3, :3])
+            lab["joints"][row, c] = r.joints
+            lab["score"][row, c] = score
+        world_points = points @ poses[i][:3, :3].T + poses[i][:3, 3]
+        out.append(ObjectLabels(points=world_points, checked=int(checked.sum()), kept=kept, **lab))
+    return out, trials
+
+
+def _empty_labels(P: int) -> dict[str, np.ndarray]:
+    return {"labelled": np.zeros(P, dtype=bool), "graspable": np.zeros((P, NUM_TYPES), dtype=bool),
+            "position": np.full((P, NUM_TYPES, 3), np.nan), "quaternion": np.full((P, NUM_TYPES, 4), np.nan),
+            "joints": np.full((P, NUM_TYPES, 20), np.nan), "score": np.full((P, NUM_TYPES), np.nan)}
+
+
+def _append(columns: dict[str, list], **row) -> None:
+    for k, v in row.items():
+        columns[k].append(v)

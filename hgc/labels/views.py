@@ -15,6 +15,7 @@ import numpy as np
 from hgc.config import Config
 from hgc.hand import Hand
 from hgc.io.grasps import grasp_object_ids
+from hgc.io.scene_trials import scene_trials_table, write_scene_trials
 from hgc.io.scenes import SceneView, write_scene_batch
 from hgc.labels.broadcast import broadcast_labels
 from hgc.labels.scene_grasps import label_scene
@@ -24,6 +25,7 @@ from hgc.sim.camera import (
     DepthRenderer,
     Intrinsics,
     add_depth_noise,
+    crop_region,
     crop_workspace,
     depth_to_points,
     sample_camera_poses,
@@ -54,8 +56,8 @@ def scene_object_pool(root, library: ObjectLibrary, split: str) -> list[str]:
 
 
 def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene_index: int,
-                     cfg: Config) -> tuple[list[SceneView], SceneTimes]:
-    """Every labelled view of scene ``scene_index`` of ``split``."""
+                     cfg: Config) -> tuple[list[SceneView], SceneTimes, dict[str, list]]:
+    """Every labelled view of scene ``scene_index`` of ``split``, and the columns of its grasp trials."""
     sc = cfg.scenes
     rng = make_rng(cfg.run.seed, "scenes", split, scene_index)
     pool = scene_object_pool(root, library, split)
@@ -70,7 +72,8 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
             if attempt == OBJECT_REDRAWS:
                 raise
     t1 = time.perf_counter()
-    labels = label_scene(root, hand, records, settled.poses, sc.table_half_extent)
+    scene_id = f"{split}-{scene_index:05d}"
+    labels, trials = label_scene(root, hand, records, settled.poses, cfg, scene_id, rng)
     t2 = time.perf_counter()
     model = mujoco.MjModel.from_xml_string(scene_mjcf(records, settled.poses, sc.table_half_extent))
     data = mujoco.MjData(model)
@@ -81,8 +84,7 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
         body_to_object[model.body(f"obj{i}").id] = i
     geom_to_object = body_to_object[model.geom_bodyid]
     intr = Intrinsics.from_fovy(sc.width, sc.height, sc.fovy)
-    cameras = sample_camera_poses(rng, sc.num_views, sc.camera_distance, sc.camera_elevation)
-    scene_id = f"{split}-{scene_index:05d}"
+    cameras = sample_camera_poses(rng, sc.num_views, sc.camera_distance, sc.camera_elevation, target=settled.target)
     objects = [(oid, settled.poses[i]) for i, oid in enumerate(ids)]
     views = []
     render_s = 0.0
@@ -93,7 +95,7 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
             render_s += time.perf_counter() - r0
             depth = add_depth_noise(depth, rng, sc.depth_noise)
             pts, pix = depth_to_points(depth, intr, cam)
-            keep = crop_workspace(pts, sc.workspace)
+            keep = crop_workspace(pts, sc.workspace) & crop_region(pts, settled.centre, settled.crop_half_extent)
             pts, pix = pts[keep], pix[keep]
             if len(pts) == 0:
                 raise RuntimeError(f"{scene_id} view {v}: no points in the workspace; check scenes.camera_distance "
@@ -108,7 +110,7 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
                 objects=objects, camera_pose=cam.astype(np.float64), labelled=lab.labelled, scores=lab.scores,
                 view_id=f"{scene_id}-v{v}", scene_id=scene_id, view_index=v))
     t3 = time.perf_counter()
-    return views, SceneTimes(drop=t1 - t0, render=render_s, label=(t2 - t1) + (t3 - t2 - render_s))
+    return views, SceneTimes(drop=t1 - t0, render=render_s, label=(t2 - t1) + (t3 - t2 - render_s)), trials
 
 
 def batch_scenes(split_total: int, per_batch: int, batch: int) -> range:
@@ -123,13 +125,16 @@ def make_batch(root, hand: Hand, library: ObjectLibrary, split: str, batch: int,
     type, and seconds per stage.
     """
     total = cfg.scenes.num_scenes(split)
-    views, times = [], []
+    views, times, trials = [], [], {}
     for k in batch_scenes(total, cfg.scenes.scenes_per_batch, batch):
-        v, t = make_scene_views(root, hand, library, split, k, cfg)
+        v, t, tr = make_scene_views(root, hand, library, split, k, cfg)
         views += v
         times.append(t)
-        log(f"{split} scene {k + 1}/{total}: {len(v)} views, "
-            f"{int(sum(x.graspable.any(1).sum() for x in v))} graspable points")
+        for name, col in tr.items():
+            trials.setdefault(name, []).extend(col)
+        log(f"{split} scene {k + 1}/{total}: {len(v)} views, {sum(tr['success'])}/{len(tr['success'])} "
+            f"grasps lifted, {int(sum(x.graspable.sum() for x in v))} positive (point, type) labels")
+    write_scene_trials(root, split, batch, scene_trials_table(trials))
     write_scene_batch(root, split, batch, views)
     return {
         "split": split, "batch": batch, "scenes": len(times), "views": len(views),
@@ -138,4 +143,14 @@ def make_batch(root, hand: Hand, library: ObjectLibrary, split: str, batch: int,
         "positives": [int(sum(v.graspable[:, c].sum() for v in views)) for c in range(5)],
         "drop_s": sum(t.drop for t in times), "render_s": sum(t.render for t in times),
         "label_s": sum(t.label for t in times),
+        "trials": len(trials.get("success", [])), "lifted": int(sum(trials.get("success", []))),
     }
+
+
+def make_stored_batch(root, split: str, batch: int, cfg: Config) -> dict:
+    """:func:`make_batch` loading the hand and library itself: the unit of a worker process
+    (``hgc.parallel``). Progress lines go to stdout."""
+    from hgc.hand import load_hand
+
+    return make_batch(root, load_hand(cfg.hand.name), ObjectLibrary(root), split, batch, cfg,
+                      log=lambda line: print(line, flush=True))

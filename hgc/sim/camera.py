@@ -110,7 +110,8 @@ def sample_camera_poses(rng: np.random.Generator, n: int, distance_range, elevat
         n: number of poses.
         distance_range: (2,) float, metres (``scenes.camera_distance``).
         elevation_range_deg: (2,) float, degrees (``scenes.camera_elevation``).
-        target: (3,) float, world frame, metres (the table centre by default).
+        target: (3,) float, world frame, metres (the table centre by default; scenes pass
+            ``SettledScene.target``, the centre of the objects' region).
     Returns:
         (n, 4, 4) float64 camera->world poses.
     """
@@ -206,6 +207,27 @@ def crop_workspace(points: np.ndarray, half_extent: float, z_min: float = -0.01)
         (p[:, 2] <= half_extent)
 
 
+def crop_region(points: np.ndarray, centre, half_extent: float) -> np.ndarray:
+    """Which points lie over the objects' region: the square of half side ``half_extent`` around ``centre``.
+
+    Only x and y are tested; combine with :func:`crop_workspace` for the height crop.
+
+    Args:
+        points: (K, 3) float, world (table) frame, metres.
+        centre: (2,) float, region centre (x, y), world frame, metres (``SettledScene.centre``).
+        half_extent: metres (``SettledScene.crop_half_extent``: the layout's region plus
+            ``scenes.crop_margin``, at most ``scenes.crop_extent / 2``; the paper's robot sees 45 x 45 cm).
+    Returns:
+        (K,) bool mask: |x - cx| <= h and |y - cy| <= h.
+    """
+    p = np.asarray(points)
+    c = np.asarray(centre, dtype=float)
+    if c.shape != (2,) or half_extent <= 0:
+        raise ValueError(f"crop_region: centre must be (2,) and half_extent > 0, got {c.shape} and {half_extent}; "
+                         "see scenes.crop_extent and scenes.crop_margin")
+    return (np.abs(p[:, 0] - c[0]) <= half_extent) & (np.abs(p[:, 1] - c[1]) <= half_extent)
+
+
 def sample_points(n: int, count: int, rng: np.random.Generator) -> np.ndarray:
     """Indices of ``count`` points drawn uniformly from ``n`` (sorted).
 
@@ -219,7 +241,8 @@ def sample_points(n: int, count: int, rng: np.random.Generator) -> np.ndarray:
         ValueError: ``n == 0`` (the camera saw nothing in the workspace).
     """
     if n <= 0:
-        raise ValueError("sample_points: no points to sample from; the view sees nothing inside scenes.workspace")
+        raise ValueError("sample_points: no points to sample from; the view sees nothing inside scenes.workspace "
+                         "and scenes.crop_extent")
     if n >= count:
         idx = rng.choice(n, size=count, replace=False)
     else:

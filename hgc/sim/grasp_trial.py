@@ -1,20 +1,22 @@
-"""One grasp trial in MuJoCo: close, hold under gravity, shake (paper, section IV-A).
+"""One grasp trial in MuJoCo: approach, close, hold under gravity, shake (paper, section IV-A).
 
 World frame = object frame: the object starts at rest at the origin in its own frame, so a
 palm pose in the object frame is used as is. Protocol, per trial:
 
-1. **Place**: hand at the palm pose with the type's initial preset; the object floats
-   (gravity "off": the model has no gravity, weight is applied by hand below).
-2. **Close**: servo targets = the final preset; the fingers move until they reach it or
-   stall on the object (all finger joints slower than ``STALL_SPEED`` for ``STALL_STEPS``).
-   The joint angles at that moment are the grasp's ``joints``.
-3. **Hold**: gravity "on": the object's weight is applied at its centre of mass along the
+1. **Approach and close** (``hgc.sim.execution``, the one execution every stage shares):
+   the open hand comes in along the approach axis from the pre-grasp, stops at the first
+   contact (or at the pose), and the fingers close to the final preset until they stall
+   on the object. The object floats (the model has no gravity; weight is applied by hand
+   below), so the fingers may push it while closing: the grasp is recorded as the stall
+   state, the palm pose *relative to where the object is at the stall* and the joints
+   then (``palm_in_object``, ``joints``), not the pose the hand was sent to.
+2. **Hold**: gravity "on": the object's weight is applied at its centre of mass along the
    palm normal, pulling it out of the hand (the hardest direction, and the one a top-down
    pick sees; an object merely resting on an upturned palm does not count). Targets move
    ``HOLD_SQUEEZE`` further along the closing direction so the fingers press firmly.
-4. **Shake**: the wrist moves along three orthogonal axes and turns about them (sines of
+3. **Shake**: the wrist moves along three orthogonal axes and turns about them (sines of
    different frequencies, amplitude ``SHAKE_TRANSLATION`` / ``SHAKE_ROTATION``).
-5. **Success** if, at the end, the object moved less than ``KEEP_SLIP`` / ``KEEP_TURN``
+4. **Success** if, at the end, the object moved less than ``KEEP_SLIP`` / ``KEEP_TURN``
    relative to the palm since the start of the hold and still touches the hand. These
    are stricter than the ``MAX_SLIP`` / ``MAX_TURN`` that count an object as lost, so a
    kept grasp has a margin: re-checks (other shake axes, a heavier object) pass
@@ -23,13 +25,11 @@ palm pose in the object frame is used as is. Protocol, per trial:
    beyond the thresholds).
 
 Simulation runs in chunks of ``CHUNK`` steps (``mj_step(..., nstep)``, in C, without the
-GIL), so Python bookkeeping stays small and threads run trials in parallel.
+GIL), so Python bookkeeping stays small.
 """
 
 from __future__ import annotations
 
-import threading
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import mujoco
@@ -37,13 +37,9 @@ import numpy as np
 
 from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_multiply
 from hgc.hand import Hand
-from hgc.sim.hand_state import HandIndex, unstable
+from hgc.sim.execution import CHUNK, GraspExecutor
+from hgc.sim.hand_state import unstable
 
-CHUNK = 10  # steps per Python check (20 ms of simulated time)
-CLOSE_MAX_STEPS = 250  # 0.5 s: the slowest finger reaches its final preset in ~0.3 s in free air
-CLOSE_MIN_STEPS = 40  # don't call a stall before the fingers had time to start moving
-STALL_SPEED = 0.05  # rad/s, finger joints slower than this count as stalled
-STALL_STEPS = 20  # consecutive steps all fingers must be stalled
 HOLD_SQUEEZE = 0.15  # rad beyond the stall angles along the closing direction (~1 N*m, the force limit)
 HOLD_STEPS = 100  # 0.2 s of gravity before the shake
 SHAKE_STEPS = 300  # 0.6 s
@@ -59,16 +55,28 @@ KEEP_SLIP = 0.010  # m
 KEEP_TURN = np.deg2rad(10.0)  # rad
 _CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])  # q * this = conjugate of a unit quaternion
 GRAVITY = 9.81  # m/s^2, magnitude of the applied weight
+# While the fingers close, the floating object moves against a viscous damping, standing in
+# for the support (a table's friction, an arm's hold) a real object has: without it the
+# first finger to touch flicks a light object out of the hand (measured: 52-80% of trials
+# ended with no contact). Off again for the hold and shake, which judge the grasp alone.
+CLOSE_DAMPING = (50.0, 0.5)  # N*s/m (translation), N*m*s/rad (rotation) on the object's free joint
 
 
 @dataclass(frozen=True)
 class TrialResult:
-    """Outcome of one trial. ``joints`` (20,) rad recorded when the fingers stalled."""
+    """Outcome of one trial.
+
+    joints: (20,) rad at the stall. palm_in_object: (4, 4) palm -> object frame at the
+    stall (the stored grasp pose; the object's frame at its starting pose). approached: m
+    the hand travelled from the pre-grasp before it touched (``hgc.sim.execution``).
+    """
 
     success: bool
     outcome: str  # "held", "loose" (held, but moved more than the keep margin), "no_contact", "slipped",
     # "dropped", "unstable"
     joints: np.ndarray
+    palm_in_object: np.ndarray
+    approached: float
     closing_steps: int
     steps: int
     contacts: int  # hand-object contacts after closing
@@ -97,7 +105,10 @@ class GraspWorld:
         if mass_scale != 1.0:
             m.body_mass[self.object_body] *= mass_scale
             m.body_inertia[self.object_body] *= mass_scale
-        self.idx = HandIndex.of(m, hand)
+        j = m.body_jntadr[self.object_body]
+        self._object_dofs = slice(m.jnt_dofadr[j], m.jnt_dofadr[j] + 6)
+        self.executor = GraspExecutor(m, hand)
+        self.idx = self.executor.idx
         self.palm_body = self.idx.palm_body
         self.weight = float(m.body_mass[self.object_body]) * GRAVITY  # after mass_scale
 
@@ -125,30 +136,29 @@ class GraspWorld:
 
         Args:
             d: an MjData of this world's model (one per thread).
-            palm_pose: (4, 4) float, palm -> object frame (m).
+            palm_pose: (4, 4) float, palm -> object frame (m): where the hand is sent.
             type_index: grasp type 0-4.
             shake_axes: (3, 3) float rotation whose columns are the shake axes (world);
                 identity (world x, y, z) by default.
             keep: (m, rad) final slip and turn below which the trial succeeds.
         """
-        m, hand = self.model, self.hand
+        m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
         mujoco.mj_resetData(m, d)
-        R, t = palm_pose[:3, :3], palm_pose[:3, 3]
-        idx = self.idx
-        idx.place(d, palm_pose, gt.init)
-        d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.final)
-        mujoco.mj_forward(m, d)
-
-        steps = closing_steps = close_until_stall(m, d, idx.finger_dof)
-        joints = hand.couple(d.qpos[idx.finger_qpos].copy())
-        contacts = self._contacts(d)
-        if unstable(d):
-            return TrialResult(False, "unstable", joints, closing_steps, steps, 0, 0.0, 0.0)
-        if contacts == 0:
-            return TrialResult(False, "no_contact", joints, closing_steps, steps, 0, 0.0, 0.0)
+        m.dof_damping[self._object_dofs] = np.repeat(CLOSE_DAMPING, 3)
+        try:
+            stall = self.executor.approach_and_close(d, palm_pose, type_index, self.object_body, hold_target=True)
+        finally:
+            m.dof_damping[self._object_dofs] = 0.0
+        joints, rel, went = stall.joints, stall.palm_in_target, stall.approached
+        steps = closing_steps = stall.steps
+        if stall.outcome != "closed":
+            return TrialResult(False, stall.outcome, joints, rel, went, closing_steps, steps, 0, 0.0, 0.0)
+        contacts = stall.contacts
 
         # Hold: gravity on, squeeze a little further along the closing direction.
+        R = d.xmat[self.palm_body].reshape(3, 3).copy()
+        t = d.mocap_pos[0].copy()
         d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, joints, idx.ctrl_lo, idx.ctrl_hi)
         d.xfrc_applied[self.object_body, :3] = self.weight * R[:, 2]  # weight, pulling out of the palm
         start = self._relative(d)
@@ -163,54 +173,27 @@ class GraspWorld:
             k += CHUNK
             steps += CHUNK
             if unstable(d):
-                return TrialResult(False, "unstable", joints, closing_steps, steps, contacts, 0.0, 0.0)
+                return TrialResult(False, "unstable", joints, rel, went, closing_steps, steps, contacts, 0.0, 0.0)
             moved, turned = self._moved(start, self._relative(d))
             if moved > MAX_SLIP or turned > MAX_TURN:
                 outcome = "dropped" if self._contacts(d) == 0 else "slipped"
-                return TrialResult(False, outcome, joints, closing_steps, steps, contacts, moved, turned)
+                return TrialResult(False, outcome, joints, rel, went, closing_steps, steps, contacts, moved, turned)
         moved, turned = self._moved(start, self._relative(d))
         if self._contacts(d) == 0:
-            return TrialResult(False, "dropped", joints, closing_steps, steps, contacts, moved, turned)
+            return TrialResult(False, "dropped", joints, rel, went, closing_steps, steps, contacts, moved, turned)
         if moved > keep[0] or turned > keep[1]:
-            return TrialResult(False, "loose", joints, closing_steps, steps, contacts, moved, turned)
-        return TrialResult(True, "held", joints, closing_steps, steps, contacts, moved, turned)
+            return TrialResult(False, "loose", joints, rel, went, closing_steps, steps, contacts, moved, turned)
+        return TrialResult(True, "held", joints, rel, went, closing_steps, steps, contacts, moved, turned)
 
-    def run_many(self, palm_poses: np.ndarray, types: np.ndarray, threads: int = 1,
-                 shake_axes: np.ndarray | None = None,
+    def run_many(self, palm_poses: np.ndarray, types: np.ndarray, shake_axes: np.ndarray | None = None,
                  keep: tuple[float, float] = (KEEP_SLIP, KEEP_TURN)) -> list[TrialResult]:
-        """Trials for (K, 4, 4) palm poses and (K,) types, in input order.
+        """Trials for (K, 4, 4) palm poses and (K,) types, in input order, one after another.
 
-        With ``threads`` > 1, each thread keeps its own MjData and takes the next trial when
-        it is free (trial lengths vary 10x between a miss and a held grasp).
+        A world is used by one thread at a time (a trial switches the object's damping in
+        the model); parallel trials run in worker processes (``hgc.parallel``).
         """
-        K = len(types)
-        if threads <= 1:
-            d = mujoco.MjData(self.model)
-            return [self.run(d, palm_poses[i], int(types[i]), shake_axes, keep) for i in range(K)]
-        local = threading.local()
-
-        def one(i: int) -> TrialResult:
-            d = getattr(local, "data", None)
-            if d is None:
-                d = local.data = mujoco.MjData(self.model)
-            return self.run(d, palm_poses[i], int(types[i]), shake_axes, keep)
-
-        with ThreadPoolExecutor(threads) as pool:
-            return list(pool.map(one, range(K)))
-
-
-def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
-                      max_steps: int = CLOSE_MAX_STEPS) -> int:
-    """Step until every finger joint (dof indices ``finger_dof``) is stalled; returns steps taken."""
-    steps, still = 0, 0
-    while steps < max_steps:
-        mujoco.mj_step(m, d, nstep=CHUNK)
-        steps += CHUNK
-        slow = np.all(np.abs(d.qvel[finger_dof]) < STALL_SPEED)
-        still = still + CHUNK if slow else 0
-        if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
-            break
-    return steps
+        d = mujoco.MjData(self.model)
+        return [self.run(d, palm_poses[i], int(types[i]), shake_axes, keep) for i in range(len(types))]
 
 
 def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -53,13 +53,24 @@ class HandIndex:
         d.qpos[self.finger_qpos] = joints
         d.mocap_pos[0], d.mocap_quat[0] = t, q
 
+    def hand_contacts(self, model: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Active contacts between the hand and anything else.
+
+        Returns: other (C,) int body ids (0 = the world: the table), dist (C,) float m
+        signed contact distance (negative = penetration).
+        """
+        if d.ncon == 0:
+            return np.zeros(0, dtype=int), np.zeros(0)
+        b = model.geom_bodyid[d.contact.geom[: d.ncon]]
+        h0, h1 = self.hand_body[b[:, 0]], self.hand_body[b[:, 1]]
+        one = h0 != h1
+        other = np.where(h0, b[:, 1], b[:, 0])[one]
+        return other, d.contact.dist[: d.ncon][one].copy()
+
     def contacts_with(self, model: mujoco.MjModel, d: mujoco.MjData, body: int) -> int:
         """Number of active contacts between the hand and ``body``."""
-        if d.ncon == 0:
-            return 0
-        b = model.geom_bodyid[d.contact.geom[: d.ncon]]
-        touch = ((b[:, 0] == body) & self.hand_body[b[:, 1]]) | ((b[:, 1] == body) & self.hand_body[b[:, 0]])
-        return int(np.sum(touch))
+        other, _ = self.hand_contacts(model, d)
+        return int(np.sum(other == body))
 
 
 def unstable(d: mujoco.MjData) -> bool:

@@ -3,13 +3,13 @@
 The scene (table + objects at their settled poses, real gravity along world -z) and the
 hand share one model. One execution, from the settled state:
 
-1. hand at the palm pose, joints at the type's initial preset; a short settle
-   (``SETTLE_STEPS``) with the hand held still;
-2. close: servo targets = the grasp's joints (predicted or recorded) or the type's final
-   preset, until the fingers stall (``hgc.sim.grasp_trial.close_until_stall``);
-3. squeeze ``HOLD_SQUEEZE`` further along the closing direction, then lift the wrist by
+1. pre-grasp, guarded approach along the approach axis and close until the fingers stall
+   (``hgc.sim.execution``: the execution every stage shares); touching a neighbour or
+   pressing into the table on the way is a ``collision``;
+2. squeeze ``HOLD_SQUEEZE`` further along the closing direction, then lift the wrist by
    ``LIFT_HEIGHT`` over ``LIFT_STEPS`` and hold ``HOLD_STEPS``;
-4. success if the target object rose more than ``LIFT_SUCCESS`` (paper: 0.2 m).
+3. success if the target object rose more than ``LIFT_SUCCESS`` (paper: 0.2 m) and still
+   touches the hand.
 
 At most about 1000 steps per execution, as in the paper's evaluation.
 """
@@ -23,24 +23,35 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.sim.drop import scene_mjcf
-from hgc.sim.grasp_trial import close_until_stall, squeeze_targets
-from hgc.sim.hand_state import HandIndex, unstable
+from hgc.sim.execution import CHUNK, GraspExecutor
+from hgc.sim.grasp_trial import squeeze_targets
+from hgc.sim.hand_state import unstable
 
-SETTLE_STEPS = 20  # steps with the open hand placed, before closing
 LIFT_HEIGHT = 0.25  # m the wrist rises
 LIFT_STEPS = 400  # 0.8 s: ~0.3 m/s, gentle enough for a friction grip
 HOLD_STEPS = 100  # 0.2 s in the air after the lift
 LIFT_SUCCESS = 0.2  # m the object must rise (paper: 0.2 m)
+LOST_CHUNKS = 5  # consecutive chunks without hand-target contact during the lift: dropped, stop early
 GRAVITY = 9.81  # m/s^2 along world -z
 HAND_PARK = (0.0, 0.0, 2.0)  # m, where the hand waits between executions (out of the scene)
-CHUNK = 10
 
 
 @dataclass(frozen=True)
 class LiftResult:
+    """One execution in the scene.
+
+    outcome: "lifted", "dropped" (closed on the target, did not lift it), or the
+    execution's early outcome ("collision", "no_contact", "unstable").
+    joints: (20,) rad at the stall. palm_in_object: (4, 4) palm -> target frame at the
+    stall. approached: m travelled from the pre-grasp.
+    """
+
     success: bool
+    outcome: str
     lift: float  # m the target object rose
-    joints: np.ndarray  # (20,) rad after closing
+    joints: np.ndarray
+    palm_in_object: np.ndarray
+    approached: float
     steps: int
     contacts: int  # hand-target contacts after closing
 
@@ -58,42 +69,46 @@ class SceneGraspWorld:
         self.model = mujoco.MjModel.from_xml_string(xml)
         m = self.model
         m.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
+        # Resting objects sleep until something touches them (MuJoCo 4): the pile's other
+        # objects cost nothing while the hand works on one. Measured: a scene's trials 20% faster.
+        m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
         self.num_objects = len(records)
         self.object_bodies = np.array([m.body(f"obj{i}").id for i in range(len(records))])
-        self.idx = HandIndex.of(m, hand)
+        self.executor = GraspExecutor(m, hand)
+        self.idx = self.executor.idx
         self._start = mujoco.MjData(m)
         mujoco.mj_forward(m, self._start)
 
     def execute(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target_object: int,
                 joints: np.ndarray | None = None) -> LiftResult:
-        """Grasp ``target_object`` (scene index) with the palm at ``palm_pose`` (4, 4, world).
+        """Grasp ``target_object`` (scene index) with the palm sent to ``palm_pose`` (4, 4, world).
 
         Args:
             joints: (20,) rad servo targets for closing; None = the type's final preset.
         """
-        m, hand = self.model, self.hand
+        m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
         mujoco.mj_copyData(d, m, self._start)
-        idx = self.idx
-        t = palm_pose[:3, 3]
-        idx.place(d, palm_pose, gt.init)
-        d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.init)
-        mujoco.mj_forward(m, d)
         body = self.object_bodies[target_object]
         z0 = float(d.xpos[body, 2])
-        mujoco.mj_step(m, d, nstep=SETTLE_STEPS)
-        target = gt.final if joints is None else hand.couple(np.asarray(joints, dtype=float))
-        d.ctrl[idx.ctrl_index] = np.clip(hand.actuator_targets(target), idx.ctrl_lo, idx.ctrl_hi)
-        steps = SETTLE_STEPS + close_until_stall(m, d, idx.finger_dof)
-        closed = hand.couple(d.qpos[idx.finger_qpos].copy())
-        contacts = idx.contacts_with(m, d, body)
-        d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, closed, idx.ctrl_lo, idx.ctrl_hi)
+        stall = self.executor.approach_and_close(d, palm_pose, type_index, body, joints)
+        result = dict(joints=stall.joints, palm_in_object=stall.palm_in_target, approached=stall.approached)
+        steps = stall.steps
+        if stall.outcome != "closed":
+            return LiftResult(False, stall.outcome, 0.0, steps=steps, contacts=0, **result)
+        d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
+        t = d.mocap_pos[0].copy()
+        lost = 0
         for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):
             frac = min(1.0, (k + CHUNK) / LIFT_STEPS)
             d.mocap_pos[0] = t + np.array([0.0, 0.0, LIFT_HEIGHT * frac])
             mujoco.mj_step(m, d, nstep=CHUNK)
             steps += CHUNK
+            lost = 0 if idx.contacts_with(m, d, body) else lost + 1
+            if lost >= LOST_CHUNKS or unstable(d):
+                break
         if unstable(d):
-            return LiftResult(False, 0.0, closed, steps, contacts)
+            return LiftResult(False, "unstable", 0.0, steps=steps, contacts=stall.contacts, **result)
         lift = float(d.xpos[body, 2]) - z0
-        return LiftResult(lift > LIFT_SUCCESS, lift, closed, steps, contacts)
+        ok = lift > LIFT_SUCCESS and idx.contacts_with(m, d, body) > 0
+        return LiftResult(ok, "lifted" if ok else "dropped", lift, steps=steps, contacts=stall.contacts, **result)

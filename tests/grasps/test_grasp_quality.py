@@ -39,7 +39,7 @@ def synthesized(hand, repo_root):
         rec = build_object(specs[fam], cfg)
         plan = plan_trials(hand, rec, cfg.grasps, seed=0)
         world = make_world(hand, rec)
-        res = world.run_many(plan.candidates.palm_poses(), plan.candidates.type, threads=2)
+        res = world.run_many(plan.candidates.palm_poses(), plan.candidates.type)
         out[fam] = (rec, plan.candidates, res)
     return out
 
@@ -70,7 +70,7 @@ def test_successful_grasps_hold_a_heavier_object(hand, synthesized):
     held = []
     for rec, good in _successes(synthesized):
         world = make_world(hand, rec, mass_scale=1.5)
-        held += [r.success for r in world.run_many(good.palm_poses(), good.type, threads=2, keep=LOST)]
+        held += [r.success for r in world.run_many(good.palm_poses(), good.type, keep=LOST)]
     assert len(held) >= 10 and np.mean(held) >= ROBUST_RATE, f"{np.mean(held):.2f} of {len(held)}"
 
 
@@ -90,7 +90,7 @@ def test_random_palm_poses_near_the_object_mostly_fail(hand, synthesized):
                 for P, c in zip(poses, types, strict=True)]
         poses, types = poses[free], types[free]
         world = make_world(hand, rec)
-        wins += sum(r.success for r in world.run_many(poses, types, threads=2))
+        wins += sum(r.success for r in world.run_many(poses, types))
         tried += len(types)
     base = np.mean([r.success for _, _, res in synthesized.values() for r in res])
     assert tried >= 30
@@ -104,7 +104,7 @@ def test_fingers_left_open_fail(hand, synthesized):
     held = []
     for rec, good in _successes(synthesized):
         world = make_world(open_hand, rec)
-        held += [r.success for r in world.run_many(good.palm_poses(), good.type, threads=2)]
+        held += [r.success for r in world.run_many(good.palm_poses(), good.type)]
     assert len(held) >= 10 and np.mean(held) <= 0.05, f"open hand held {np.mean(held):.2f}"
 
 
@@ -113,7 +113,7 @@ def test_prefilter_drops_poses_inside_the_object(hand):
     parts = [fcl.CollisionObject(fcl.Box(0.06, 0.06, 0.06), fcl.Transform())]
     pts = np.array([[0.03, 0.0, 0.0], [0.03, 0.0, 0.0]])
     nrm = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
-    deep = make_candidates(hand, pts[:1], nrm[:1], [0.06], [0.0], [4])  # palm pushed into the box
+    deep = make_candidates(hand, pts[:1], nrm[:1], [0.12], [0.0], [4])  # even the pre-grasp is inside the box
     shallow = make_candidates(hand, pts[:1], nrm[:1], [-0.2], [0.0], [4])  # hand 20 cm away
     assert not collision_free(hand, deep, parts)[0]
     assert collision_free(hand, shallow, parts)[0]

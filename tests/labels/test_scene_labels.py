@@ -1,4 +1,4 @@
-"""Scene labels: transfer + FCL filter + KD-tree broadcast, and in-scene lifts of labelled grasps."""
+"""Scene labels: in-scene trials, the checks of a stored label, KD-tree broadcast, lifts in the scene."""
 
 import mujoco
 import numpy as np
@@ -12,9 +12,10 @@ from hgc.labels.scene_grasps import ObjectLabels, table_fcl
 from hgc.objects import ObjectLibrary
 from hgc.objects.collision import fcl_objects
 from hgc.sim.drop import settle
+from hgc.sim.execution import TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import SceneGraspWorld
 
-LIFT_RATE = 0.5  # "most" labelled grasps executed in their scene must lift the object
+LIFT_RATE = 0.8  # labelled grasps executed again in their scene (approach, close, lift) that lift
 
 
 @pytest.fixture(scope="module")
@@ -29,22 +30,32 @@ def scenes(grasp_library):
         ids = rng.choice(lib.ids(), size=cfg.scenes.objects_per_scene, replace=False)
         records = [lib.get(i) for i in ids]
         s = settle(records, cfg.scenes, rng)
-        out.append((records, s.poses, label_scene(root, hand, records, s.poses, cfg.scenes.table_half_extent)))
+        labels, trials = label_scene(root, hand, records, s.poses, cfg, f"test-{len(out)}", rng)
+        out.append((records, s.poses, labels, trials))
     return hand, cfg, out
 
 
-def test_labelled_grasps_are_collision_free_in_the_full_scene(scenes):
+def test_labels_come_from_lifted_trials_and_pass_the_scene_checks(scenes):
+    """Pre-grasp free of everything, the closed hand at the stored pose free of the
+    neighbours and of the table below its tolerance (independent FCL check)."""
     hand, cfg, out = scenes
     collider = hand.collider()
     total = 0
-    for records, poses, labels in out:
+    for records, poses, labels, trials in out:
+        assert len(trials["success"]) > 0
         parts = [fcl_objects(r, T) for r, T in zip(records, poses, strict=True)]
+        table = table_fcl(cfg.scenes.table_half_extent)
         for i, lab in enumerate(labels):
-            others = [table_fcl(cfg.scenes.table_half_extent)] + [o for j, p in enumerate(parts) if j != i for o in p]
+            lifted = sum(s for s, k in zip(trials["success"], trials["object_index"], strict=True) if k == i)
+            assert lab.kept == lifted and lab.graspable.sum() <= lifted
+            others = [o for j, p in enumerate(parts) if j != i for o in p]
             for r, c in zip(*np.nonzero(lab.graspable), strict=True):
+                assert lab.labelled[r]
                 P = make_pose(quat_to_matrix(lab.quaternion[r, c]), lab.position[r, c])
-                assert not collider.colliding_geoms(P, hand.grasp_type(int(c)).init, others)
-                assert not collider.colliding_geoms(P, lab.joints[r, c], others)
+                init = hand.grasp_type(int(c)).init
+                assert not collider.colliding_geoms(pregrasp_pose(P), init, [table, *parts[i], *others])
+                closed = [table_fcl(cfg.scenes.table_half_extent, sink=TABLE_TOLERANCE), *others]
+                assert not collider.colliding_geoms(P, lab.joints[r, c], closed)
                 total += 1
     assert total > 0, "no labelled grasp in any scene"
 
@@ -52,7 +63,7 @@ def test_labelled_grasps_are_collision_free_in_the_full_scene(scenes):
 def test_labelled_grasps_lift_their_object_in_the_scene(scenes):
     hand, cfg, out = scenes
     results = []
-    for records, poses, labels in out:
+    for records, poses, labels, _ in out:
         world = SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent)
         d = mujoco.MjData(world.model)
         for i, lab in enumerate(labels):
@@ -72,7 +83,8 @@ def _toy_labels(rng, n_points=40):
         return a
     score = rng.random((n_points, 5))
     score[~g] = np.nan
-    return ObjectLabels(pts, g, nan_where((3,)), nan_where((4,)), nan_where((20,)), score, 0, 0)
+    labelled = g.any(1) | (rng.random(n_points) < 0.5)
+    return ObjectLabels(pts, labelled, g, nan_where((3,)), nan_where((4,)), nan_where((20,)), score, 0, 0)
 
 
 def test_kdtree_broadcast_matches_brute_force():
@@ -86,12 +98,49 @@ def test_kdtree_broadcast_matches_brute_force():
         np.testing.assert_array_equal(getattr(fast, f), getattr(slow, f))
     for f in ("positions", "quaternions", "joints", "scores"):
         np.testing.assert_allclose(getattr(fast, f), getattr(slow, f), equal_nan=True, rtol=1e-6)
-    # Radius: every labelled object point lies within 1 cm of a labelled point of its own object.
+    # Radius: every labelled object point's nearest surface point is within 1 cm and labelled.
     for i, ob in enumerate(objs):
         mine = np.flatnonzero(fast.labelled & (idx == i))
-        d = np.linalg.norm(obs[mine, None] - ob.points[None], axis=2).min(axis=1)
-        assert np.all(d <= 0.01)
+        d = np.linalg.norm(obs[mine, None] - ob.points[None], axis=2)
+        assert np.all(d.min(axis=1) <= 0.01) and np.all(ob.labelled[d.argmin(axis=1)])
     # Table points: about 5% labelled (negative), never graspable.
     table = idx < 0
     assert 0.02 < fast.labelled[table].mean() < 0.09
     assert not fast.graspable[table].any()
+
+
+def _some_labels(out, per_scene=4):
+    for records, poses, labels, _ in out:
+        found = [(i, r, c) for i, lab in enumerate(labels) for r, c in zip(*np.nonzero(lab.graspable), strict=True)]
+        yield records, poses, labels, found[:per_scene]
+
+
+def test_fingers_left_open_do_not_lift(scenes):
+    """Control: the labelled poses executed with the fingers held at the initial preset fail."""
+    hand, cfg, out = scenes
+    lifted = []
+    for records, poses, labels, found in _some_labels(out):
+        world = SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent)
+        d = mujoco.MjData(world.model)
+        for i, r, c in found:
+            P = make_pose(quat_to_matrix(labels[i].quaternion[r, c]), labels[i].position[r, c])
+            lifted.append(world.execute(d, P, int(c), i, hand.grasp_type(int(c)).init).success)
+    assert len(lifted) >= 3 and np.mean(lifted) <= 0.1, f"open hand lifted {np.mean(lifted):.2f}"
+
+
+def test_a_neighbour_in_the_way_is_a_collision(scenes, grasp_library):
+    """The same grasp with another object dropped into its pre-grasp fails as a collision."""
+    hand, cfg, out = scenes
+    root, _ = grasp_library
+    outcomes = []
+    for records, poses, labels, found in _some_labels(out, per_scene=2):
+        for i, r, c in found:
+            P = make_pose(quat_to_matrix(labels[i].quaternion[r, c]), labels[i].position[r, c])
+            wall = np.eye(4)
+            wall[:3, 3] = pregrasp_pose(P)[:3, 3] + P[:3, 2] * 0.02  # 2 cm in front of the pre-grasp palm
+            blocker = records[(i + 1) % len(records)]
+            world = SceneGraspWorld(hand, [*records, blocker], np.concatenate([poses, wall[None]]),
+                                    cfg.scenes.table_half_extent)
+            res = world.execute(mujoco.MjData(world.model), P, int(c), i, labels[i].joints[r, c])
+            outcomes.append(res.outcome)
+    assert outcomes and all(o == "collision" for o in outcomes), outcomes

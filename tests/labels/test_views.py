@@ -18,7 +18,7 @@ def views(grasp_library):
     root, cfg = grasp_library
     exact = dataclasses.replace(cfg, scenes=dataclasses.replace(cfg.scenes, depth_noise=0.0))
     lib = ObjectLibrary(root)
-    v, _ = make_scene_views(root, load_hand(), lib, "train", 0, exact)
+    v, _, _ = make_scene_views(root, load_hand(), lib, "train", 0, exact)
     return root, exact, lib, v
 
 
@@ -54,10 +54,10 @@ def test_labels_are_consistent(views):
 
 def test_same_seed_same_views(views):
     root, cfg, lib, vs = views
-    again, _ = make_scene_views(root, load_hand(), lib, "train", 0, cfg)
+    again, _, _ = make_scene_views(root, load_hand(), lib, "train", 0, cfg)
     for a, b in zip(vs, again, strict=True):
         np.testing.assert_array_equal(a.points, b.points)
         np.testing.assert_array_equal(a.graspable, b.graspable)
         np.testing.assert_array_equal(a.camera_pose, b.camera_pose)
-    other, _ = make_scene_views(root, load_hand(), lib, "train", 1, cfg)
+    other, _, _ = make_scene_views(root, load_hand(), lib, "train", 1, cfg)
     assert not np.array_equal(other[0].points, vs[0].points)

@@ -12,6 +12,7 @@ from hgc.sim.camera import (
     DepthRenderer,
     Intrinsics,
     add_depth_noise,
+    crop_region,
     crop_workspace,
     depth_to_points,
     look_at,
@@ -140,6 +141,17 @@ def test_sample_camera_poses_ranges_and_seed():
         sample_camera_poses(make_rng(0), 1, (1.0, 0.5), (35.0, 75.0))
 
 
+def test_sample_camera_poses_look_at_the_region_centre():
+    target = np.array([0.12, -0.08, 0.0])
+    poses = sample_camera_poses(make_rng(4, "cams"), 50, (0.7, 1.0), (35.0, 75.0), target=target)
+    offset = poses[:, :3, 3] - target
+    dist = np.linalg.norm(offset, axis=1)
+    assert dist.min() >= 0.7 and dist.max() <= 1.0
+    assert np.allclose(poses[:, :3, 2], -offset / dist[:, None])  # optical axis through the target
+    uv, z = project_points(target[None], Intrinsics.from_fovy(64, 48, 45.0), poses[0])
+    assert np.allclose(uv, [[31.5, 23.5]]) and z[0] > 0  # the target is at the image centre
+
+
 def test_raycast_points_lie_on_surfaces(scene, pose):
     model, data = scene
     k = Intrinsics.from_fovy(160, 120, 45.0)
@@ -215,6 +227,27 @@ def test_depth_noise_is_seeded_and_keeps_invalid_pixels():
     assert 0.0007 < np.std(a[depth > 0] - 0.8) < 0.0013
     assert np.array_equal(add_depth_noise(depth, make_rng(0), 0.0), depth)
     assert depth.max() == np.float32(0.8)  # the input is not modified
+
+
+def test_crop_region_keeps_the_square_around_the_centre():
+    centre, h = np.array([0.125, -0.0625]), 0.1875  # binary fractions: the edge point is exact
+    pts = np.array([
+        [0.125, -0.0625, 0.0],  # the centre
+        [0.125 + 0.18, -0.0625 - 0.18, 0.3],  # inside, near a corner (height is not tested here)
+        [0.125 + 0.1875, -0.0625, 0.0],  # on the edge: kept
+        [0.125 + 0.1925, -0.0625, 0.0],  # 5 mm beyond x
+        [0.125, -0.0625 - 0.1925, 0.0],  # 5 mm beyond y
+        [0.0, 0.0, -1.0],  # inside in x, y, far below: kept (crop_workspace cuts it)
+        [-0.2, 0.2, 0.0],  # outside both
+    ])
+    assert crop_region(pts, centre, h).tolist() == [True, True, True, False, False, True, False]
+    both = crop_workspace(pts, 0.5) & crop_region(pts, centre, h)
+    assert both.tolist() == [True, True, True, False, False, False, False]
+    assert crop_region(pts.astype(np.float32), (0.0, 0.0), 0.5).all()
+    with pytest.raises(ValueError, match="scenes.crop_extent"):
+        crop_region(pts, (0.0, 0.0, 0.0), h)
+    with pytest.raises(ValueError, match="scenes.crop_extent"):
+        crop_region(pts, centre, 0.0)
 
 
 def test_crop_workspace_and_sample_points():

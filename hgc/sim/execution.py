@@ -1,0 +1,198 @@
+"""The one execution of a grasp, shared by single-object trials, scene labels, re-checks and evaluation.
+
+A grasp is a palm pose (4, 4, world) and a type (its initial and final presets), plus
+optionally the joints to close to. Executing it, from a fresh state of a model that holds
+the hand and a *target* body:
+
+1. **Pre-grasp**: the open hand (the type's initial preset) at the palm pose moved
+   ``APPROACH_DISTANCE`` back along the approach axis (palm +z).
+2. **Approach**: the wrist moves along the approach axis toward the palm pose at
+   ``APPROACH_SPEED``. It stops early where the hand is blocked by the target or the
+   table (pressed in deeper than ``BLOCK_DEPTH``: a guarded move, so the depth of the
+   grasp is where the hand meets the object, not where the candidate said). Contact with
+   any other body deeper than ``OBSTACLE_TOLERANCE``, or with the table deeper than
+   ``TABLE_TOLERANCE``, ends the execution as ``collision``.
+3. **Close**: servo targets = the grasp's joints (or the type's final preset); the fingers
+   move until they stall (``close_until_stall``). The state at the stall is the grasp:
+   ``joints`` and the palm pose *relative to the target where it is now*
+   (``palm_in_target``). A stored grasp built from these two is physically consistent:
+   placed against the target at its reference pose, the fingers touch it as they did.
+
+What follows the stall (hold and shake in free space, squeeze and lift in a scene) is the
+caller's: see ``hgc.sim.grasp_trial`` and ``hgc.sim.scene_grasp``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hgc.geometry import make_pose
+from hgc.hand import Hand
+from hgc.sim.hand_state import HandIndex, unstable
+
+CHUNK = 10  # steps per Python check while closing (20 ms of simulated time)
+CLOSE_MAX_STEPS = 300  # 0.6 s: the slowest finger reaches its final preset in ~0.3 s after the ramp
+# Servo targets move from the initial to the final preset over this many steps instead of
+# jumping: with a jump the joints run at different speeds and the thumb tip cut through the
+# fore or middle finger for 40-100 ms (up to 11 mm deep) in every type, though the straight
+# joint-space path between the presets is free.
+CLOSE_RAMP_STEPS = 60  # 0.12 s
+CLOSE_MIN_STEPS = CLOSE_RAMP_STEPS  # don't call a stall before the targets arrived
+STALL_SPEED = 0.05  # rad/s, finger joints slower than this count as stalled
+STALL_STEPS = 20  # consecutive steps all fingers must be stalled
+APPROACH_DISTANCE = 0.05  # m from the pre-grasp to the grasp pose (DexGraspNet 2.0 uses 10 cm back)
+APPROACH_SPEED = 0.25  # m/s, the wrist along the approach axis (a careful arm)
+APPROACH_CHUNK = 4  # steps between contact checks on the approach (2 mm of travel)
+# Penetration tolerated on the way in and at the grasp. MuJoCo contacts are soft: a finger
+# resting on the table under its own servo force sinks ~1 mm, and one pressed with the
+# force limit 2-3 mm. Up to TABLE_TOLERANCE that is a fingertip touching the table
+# (contact, as on a real table top with a padded fingertip); deeper is a collision.
+TABLE_TOLERANCE = 0.003  # m
+# The approach stops when the hand is *blocked*: pressed into the target or the table by
+# more than this. A finger brushing the object only deflects (the servos are soft), and the
+# hand goes on; the palm or a finger braced against the object stops it.
+BLOCK_DEPTH = 0.001  # m
+OBSTACLE_TOLERANCE = 0.002  # m, into a neighbouring object: brushing it is allowed, pushing into it is not
+WORLD_BODY = 0  # the table is a geom of the world body
+
+
+@dataclass(frozen=True)
+class Stall:
+    """The state of an execution when the fingers stalled (or why it ended before).
+
+    outcome: "closed" (fingers stalled with the target in contact), "no_contact" (closed
+        without touching the target), "collision" (hit the table or another body on the
+        approach), "unstable" (the simulation diverged).
+    joints: (20,) rad at the stall. palm_in_target: (4, 4) palm -> target-body frame at
+    the stall. approached: m travelled from the pre-grasp. steps: simulation steps so far.
+    contacts: hand-target contacts at the stall.
+    """
+
+    outcome: str
+    joints: np.ndarray
+    palm_in_target: np.ndarray
+    approached: float
+    steps: int
+    contacts: int
+
+
+def pregrasp_pose(palm_pose: np.ndarray, distance: float = APPROACH_DISTANCE) -> np.ndarray:
+    """(..., 4, 4) palm poses moved ``distance`` back along their approach axis (palm +z)."""
+    out = np.array(palm_pose, dtype=float, copy=True)
+    out[..., :3, 3] -= distance * out[..., :3, 2]
+    return out
+
+
+def body_pose(d: mujoco.MjData, body: int) -> np.ndarray:
+    """(4, 4) world pose of ``body`` in the current state."""
+    return make_pose(d.xmat[body].reshape(3, 3), d.xpos[body])
+
+
+def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
+                      ramp: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                      max_steps: int = CLOSE_MAX_STEPS) -> int:
+    """Step until every finger joint (dof indices ``finger_dof``) is stalled; returns steps taken.
+
+    Args:
+        ramp: (ctrl_index (15,) int, start (15,), goal (15,)) servo targets, moved linearly
+            from start to goal over ``CLOSE_RAMP_STEPS``; None: the targets already set.
+    """
+    steps, still = 0, 0
+    while steps < max_steps:
+        if ramp is not None:
+            ctrl, start, goal = ramp
+            d.ctrl[ctrl] = start + (goal - start) * min(1.0, (steps + CHUNK) / CLOSE_RAMP_STEPS)
+        mujoco.mj_step(m, d, nstep=CHUNK)
+        steps += CHUNK
+        slow = np.all(np.abs(d.qvel[finger_dof]) < STALL_SPEED)
+        still = still + CHUNK if slow else 0
+        if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
+            break
+    return steps
+
+
+class GraspExecutor:
+    """Executes grasps in one compiled model that holds the hand (``hgc.hand.mjcf``).
+
+    Args:
+        model: the model. hand: the hand embedded in it (unprefixed).
+    """
+
+    def __init__(self, model: mujoco.MjModel, hand: Hand) -> None:
+        self.model = model
+        self.hand = hand
+        self.idx = HandIndex.of(model, hand)
+
+    def blocked(self, d: mujoco.MjData, target: int) -> tuple[bool, bool]:
+        """(blocked, colliding): the hand presses into the target or the table by more than
+        BLOCK_DEPTH; it penetrates the table beyond TABLE_TOLERANCE or another body beyond
+        OBSTACLE_TOLERANCE."""
+        other, dist = self.idx.hand_contacts(self.model, d)
+        if len(other) == 0:
+            return False, False
+        table, tgt = other == WORLD_BODY, other == target
+        colliding = bool(np.any(dist[table] < -TABLE_TOLERANCE) or np.any(dist[~table & ~tgt] < -OBSTACLE_TOLERANCE))
+        return bool(np.any(dist[tgt | table] < -BLOCK_DEPTH)), colliding
+
+    def _free_joint(self, body: int) -> tuple[slice, slice]:
+        """qpos and qvel slices of ``body``'s free joint."""
+        j = self.model.body_jntadr[body]
+        q, v = self.model.jnt_qposadr[j], self.model.jnt_dofadr[j]
+        return slice(q, q + 7), slice(v, v + 6)
+
+    def approach_and_close(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target: int,
+                           joints: np.ndarray | None = None, hold_target: bool = False) -> Stall:
+        """Steps 1-3 of the execution, from the state ``d`` holds (objects where they are).
+
+        Args:
+            d: MjData of this model, already reset to the starting state by the caller.
+            palm_pose: (4, 4) float, palm -> world, the grasp pose (m).
+            type_index: grasp type 0-4.
+            target: body id of the object to grasp.
+            joints: (20,) rad servo targets for closing; None = the type's final preset.
+            hold_target: keep the target still during the approach (a floating object in
+                free space has no support: the touch would push it away); while the
+                fingers close it moves against the damping the caller set on its joint.
+        """
+        m, hand, idx = self.model, self.hand, self.idx
+        tq, tv = self._free_joint(target)
+        rest = d.qpos[tq].copy()
+        gt = hand.grasp_type(type_index)
+        start = pregrasp_pose(palm_pose)
+        idx.place(d, start, gt.init)
+        d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.init)
+        mujoco.mj_forward(m, d)
+        open_joints = hand.couple(d.qpos[idx.finger_qpos].copy())
+        if self.blocked(d, target)[1]:
+            return Stall("collision", open_joints, np.eye(4), 0.0, 0, 0)
+        axis = palm_pose[:3, 2]
+        step = APPROACH_SPEED * m.opt.timestep * APPROACH_CHUNK
+        n = int(np.ceil(APPROACH_DISTANCE / step))
+        steps, travelled = 0, 0.0
+        for k in range(1, n + 1):
+            travelled = min(k * step, APPROACH_DISTANCE)
+            d.mocap_pos[0] = start[:3, 3] + axis * travelled
+            mujoco.mj_step(m, d, nstep=APPROACH_CHUNK)
+            steps += APPROACH_CHUNK
+            if hold_target:
+                d.qpos[tq], d.qvel[tv] = rest, 0.0
+            touching, colliding = self.blocked(d, target)
+            if colliding or unstable(d):
+                return Stall("unstable" if unstable(d) else "collision", open_joints, np.eye(4), travelled, steps, 0)
+            if touching:
+                d.mocap_pos[0] = d.xpos[idx.palm_body]  # hold the wrist where the hand touched
+                d.qvel[tv] = 0.0  # a guarded move stops at the touch: no impact carried into the close
+                break
+        goal = gt.final if joints is None else hand.couple(np.asarray(joints, dtype=float))
+        ramp = (idx.ctrl_index, hand.actuator_targets(gt.init),
+                np.clip(hand.actuator_targets(goal), idx.ctrl_lo, idx.ctrl_hi))
+        steps += close_until_stall(m, d, idx.finger_dof, ramp)
+        closed = hand.couple(d.qpos[idx.finger_qpos].copy())
+        if unstable(d):
+            return Stall("unstable", closed, np.eye(4), travelled, steps, 0)
+        rel = np.linalg.inv(body_pose(d, target)) @ body_pose(d, idx.palm_body)
+        contacts = idx.contacts_with(m, d, target)
+        return Stall("closed" if contacts else "no_contact", closed, rel, travelled, steps, contacts)
