@@ -20,7 +20,7 @@ objects:
   import_split: auto
 grasps:
   points_per_object: 256   # evenly spaced surface points (paper: 512)
-  depths: [0.015, 0.03, 0.045]
+  depths: [0.03, 0.05, 0.07]    # where the approach would end; it stops earlier where the hand is blocked
   angles: 6
   types: [0, 1, 2, 3, 4]
   max_trials_per_object: 800    # of ~23k candidates, after the FCL pre-filter (~9 min for 36 objects)
@@ -53,5 +53,5 @@ scenes:
   workspace: 0.5
   label_radius: 0.005
   table_negative_rate: 0.05
-  trials_per_object: 50    # in-scene executions per object (labels come from these)
+  trials_per_object: 70    # in-scene executions per object (labels come from these)
   max_approach_tilt: 90.0  # side grasps of standing objects included

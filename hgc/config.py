@@ -117,8 +117,9 @@ class GraspsConfig:
     """Single-object grasp synthesis (candidates and MuJoCo trials)."""
 
     points_per_object: int = 512  # surface points per object, evenly spaced (paper: 512)
-    # m: how far beyond the surface point, into the object, the type's closing point goes
-    depths: tuple[float, ...] = (0.015, 0.03, 0.045)
+    # m: how far beyond the surface point, into the object, the type's closing point would go; the
+    # guarded approach (hgc.sim.execution) stops earlier where the hand is blocked
+    depths: tuple[float, ...] = (0.03, 0.05, 0.07)
     angles: int = 8  # in-plane angles evenly spread over [-pi, pi)
     types: tuple[int, ...] = (0, 1, 2, 3, 4)  # grasp-type indices to try
     max_trials_per_object: int = 0  # simulate at most this many (seeded, even over types); 0 = all
@@ -171,7 +172,7 @@ class ScenesConfig:
     label_radius: float = 0.005  # m, KD-tree radius for broadcasting labels (paper: 5 mm)
     table_negative_rate: float = 0.05  # share of table points sampled as labelled negatives (paper: 0.05)
     # Labels come from grasps executed in each settled scene (hgc.labels.scene_grasps):
-    trials_per_object: int = 50  # executions per scene object, shared evenly over grasp types
+    trials_per_object: int = 70  # executions per scene object, shared evenly over grasp types
     max_approach_tilt: float = 90.0  # deg from straight down: steepest approach of new in-scene candidates
 
     def num_scenes(self, split: str) -> int:

@@ -18,10 +18,14 @@ scene). So each scene object gets its labels from trials *in its scene*:
 3. **Execution** in MuJoCo (``hgc.sim.scene_grasp``: pre-grasp, guarded approach, close,
    squeeze, lift 25 cm; success = the object rose > 20 cm). A collision on the approach is
    a failure.
-4. **Label**: a lifted grasp is stored as its stall state re-expressed against the
-   object's resting pose (palm pose, joints), after one more check of the closed hand at
-   that pose (FCL, free of the neighbours and of the table below ``TABLE_TOLERANCE``).
-   Per (surface point, type) the grasp that lifted highest is kept (:func:`lift_score`).
+4. **Label**: a lifted grasp becomes the label (palm pose where the hand was when the
+   fingers stalled, world frame; joints at the stall): what to execute in the resting
+   scene. Two more checks first: the closed hand there is free of the neighbours and of
+   the table below ``TABLE_TOLERANCE`` (FCL; else ``closed_collides``), and the label *as
+   stored*, executed once more from the resting scene (approach, close to its joints,
+   lift), lifts again (else ``not_repeated``). Per (surface point, type) the grasp that
+   lifted highest is kept (:func:`lift_score`). The contact state (the stall pose relative
+   to the object, as in the single-object store) is in the trial table.
 
 A surface point is *labelled* when at least one proposal on it was checked; its types
 without a lifted grasp are negatives there.
@@ -203,28 +207,28 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
         props = _concat(store_proposals(store, point_ids), scene_proposals(hand, points, normals, poses[i], cfg))
         others = [o for j, objs in enumerate(parts) if j != i for o in objs]
         pick, checked = choose_feasible(hand, props, poses[i], make_manager([table, *parts[i], *others]),
-                                        make_manager(others) if others else make_manager([]), per_type, rng)
+                                        make_manager(others), per_type, rng)
         obstacles = make_manager([resting_table, *others])
         P = len(point_ids)
         lab = _empty_labels(P)
         lab["labelled"][props.row[checked]] = True
         kept = 0
         for k in pick:
-            sent = poses[i] @ props.palm[k]
-            r = world.execute(d, sent, int(props.type[k]), i)
-            stored = poses[i] @ r.palm_in_object
-            ok = r.success
-            if ok:  # the closed hand at the stored pose: clear of the neighbours and the table
-                collider.set_configuration(stored, r.joints)
-                ok = not collider.hits(obstacles)
+            r = world.execute(d, poses[i] @ props.palm[k], int(props.type[k]), i)
+            outcome = r.outcome
+            if r.success:  # the closed hand where it stalled: clear of the neighbours and the table
+                collider.set_configuration(r.palm_world, r.joints)
+                outcome = "closed_collides" if collider.hits(obstacles) else outcome
+            if outcome == "lifted":  # the label as stored, executed once more from the resting scene
+                again = world.execute(d, r.palm_world, int(props.type[k]), i, r.joints)
+                outcome = "lifted" if again.success else "not_repeated"
+            ok = outcome == "lifted"
             shortfall = APPROACH_DISTANCE - r.approached
             _append(trials, scene_id=scene_id, object_index=i, object_id=rec.object_id, source=props.source[k],
                     point_id=int(point_ids[props.row[k]]), type=int(props.type[k]),
                     depth=float(props.depth[k] - shortfall), angle=float(props.angle[k]),
                     position=r.palm_in_object[:3, 3], quaternion=matrix_to_quat(r.palm_in_object[:3, :3]),
-                    joints=r.joints, success=bool(ok),
-                    outcome=r.outcome if (ok or not r.success) else "closed_collides",
-                    lift=float(r.lift), steps=int(r.steps))
+                    joints=r.joints, success=ok, outcome=outcome, lift=float(r.lift), steps=int(r.steps))
             if not ok:
                 continue
             kept += 1
@@ -232,8 +236,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
             if lab["graspable"][row, c] and lab["score"][row, c] >= score:
                 continue
             lab["graspable"][row, c] = True
-            lab["position"][row, c] = stored[:3, 3]
-            lab["quaternion"][row, c] = matrix_to_quat(stored[:3, :3])
+            lab["position"][row, c] = r.palm_world[:3, 3]
+            lab["quaternion"][row, c] = matrix_to_quat(r.palm_world[:3, :3])
             lab["joints"][row, c] = r.joints
             lab["score"][row, c] = score
         world_points = points @ poses[i][:3, :3].T + poses[i][:3, 3]

@@ -57,6 +57,11 @@ TABLE_TOLERANCE = 0.003  # m
 BLOCK_DEPTH = 0.001  # m
 OBSTACLE_TOLERANCE = 0.002  # m, into a neighbouring object: brushing it is allowed, pushing into it is not
 WORLD_BODY = 0  # the table is a geom of the world body
+# Grasp types that hold between the thumb and the fingers (parallel extension, pen pinch,
+# palmar pinch, precision sphere): a grasp of these types only counts with the thumb on the
+# object (else the fingers merely pin it against the palm). Medium wrap is a power grasp.
+THUMB_TYPES = (0, 1, 2, 3)
+HOLD_SQUEEZE = 0.15  # rad beyond the stall angles along the closing direction (~1 N*m, the force limit)
 
 
 @dataclass(frozen=True)
@@ -68,7 +73,8 @@ class Stall:
         approach), "unstable" (the simulation diverged).
     joints: (20,) rad at the stall. palm_in_target: (4, 4) palm -> target-body frame at
     the stall. approached: m travelled from the pre-grasp. steps: simulation steps so far.
-    contacts: hand-target contacts at the stall.
+    contacts: hand-target contacts at the stall. shift (m) / turn (rad): how far the target
+    moved and turned from where it was when the execution began until the stall.
     """
 
     outcome: str
@@ -77,6 +83,9 @@ class Stall:
     approached: float
     steps: int
     contacts: int
+    shift: float = 0.0
+    turn: float = 0.0
+    palm_world: np.ndarray | None = None  # (4, 4) palm -> world at the stall (where the hand really was)
 
 
 def pregrasp_pose(palm_pose: np.ndarray, distance: float = APPROACH_DISTANCE) -> np.ndarray:
@@ -112,6 +121,12 @@ def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarra
         if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
             break
     return steps
+
+
+def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(15,) actuator targets HOLD_SQUEEZE beyond ``joints`` (20,) along the type's closing direction."""
+    direction = np.sign(hand.actuator_targets(grasp_type.final - grasp_type.init))
+    return np.clip(hand.actuator_targets(joints) + HOLD_SQUEEZE * direction, lo, hi)
 
 
 class GraspExecutor:
@@ -165,6 +180,7 @@ class GraspExecutor:
         idx.place(d, start, gt.init)
         d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.init)
         mujoco.mj_forward(m, d)
+        before = body_pose(d, target)
         open_joints = hand.couple(d.qpos[idx.finger_qpos].copy())
         if self.blocked(d, target)[1]:
             return Stall("collision", open_joints, np.eye(4), 0.0, 0, 0)
@@ -186,13 +202,19 @@ class GraspExecutor:
                 d.mocap_pos[0] = d.xpos[idx.palm_body]  # hold the wrist where the hand touched
                 d.qvel[tv] = 0.0  # a guarded move stops at the touch: no impact carried into the close
                 break
-        goal = gt.final if joints is None else hand.couple(np.asarray(joints, dtype=float))
-        ramp = (idx.ctrl_index, hand.actuator_targets(gt.init),
-                np.clip(hand.actuator_targets(goal), idx.ctrl_lo, idx.ctrl_hi))
+        if joints is None:
+            goal = np.clip(hand.actuator_targets(gt.final), idx.ctrl_lo, idx.ctrl_hi)
+        else:  # aim past the given joints, as the final preset lies past a stall: the fingers arrive pressing
+            goal = squeeze_targets(hand, gt, hand.couple(np.asarray(joints, dtype=float)), idx.ctrl_lo, idx.ctrl_hi)
+        ramp = (idx.ctrl_index, hand.actuator_targets(gt.init), goal)
         steps += close_until_stall(m, d, idx.finger_dof, ramp)
         closed = hand.couple(d.qpos[idx.finger_qpos].copy())
         if unstable(d):
             return Stall("unstable", closed, np.eye(4), travelled, steps, 0)
-        rel = np.linalg.inv(body_pose(d, target)) @ body_pose(d, idx.palm_body)
+        now, palm = body_pose(d, target), body_pose(d, idx.palm_body)
+        rel = np.linalg.inv(now) @ palm
+        moved = np.linalg.inv(before) @ now
+        turn = float(np.arccos(np.clip((np.trace(moved[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)))
         contacts = idx.contacts_with(m, d, target)
-        return Stall("closed" if contacts else "no_contact", closed, rel, travelled, steps, contacts)
+        return Stall("closed" if contacts else "no_contact", closed, rel, travelled, steps, contacts,
+                     shift=float(np.linalg.norm(moved[:3, 3])), turn=turn, palm_world=palm)

@@ -17,7 +17,8 @@ palm pose in the object frame is used as is. Protocol, per trial:
 3. **Shake**: the wrist moves along three orthogonal axes and turns about them (sines of
    different frequencies, amplitude ``SHAKE_TRANSLATION`` / ``SHAKE_ROTATION``).
 4. **Success** if, at the end, the object moved less than ``KEEP_SLIP`` / ``KEEP_TURN``
-   relative to the palm since the start of the hold and still touches the hand. These
+   relative to the palm since the start of the hold and still touches the hand (with the
+   thumb, for the types of ``THUMB_TYPES``: else ``no_thumb``). These
    are stricter than the ``MAX_SLIP`` / ``MAX_TURN`` that count an object as lost, so a
    kept grasp has a margin: re-checks (other shake axes, a heavier object) pass
    ``keep=(MAX_SLIP, MAX_TURN)`` and judge by the loss thresholds.
@@ -37,10 +38,9 @@ import numpy as np
 
 from hgc.geometry import axis_angle_to_matrix, matrix_to_quat, quat_multiply
 from hgc.hand import Hand
-from hgc.sim.execution import CHUNK, GraspExecutor
+from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
 from hgc.sim.hand_state import unstable
 
-HOLD_SQUEEZE = 0.15  # rad beyond the stall angles along the closing direction (~1 N*m, the force limit)
 HOLD_STEPS = 100  # 0.2 s of gravity before the shake
 SHAKE_STEPS = 300  # 0.6 s
 SHAKE_TRANSLATION = 0.015  # m amplitude per axis
@@ -72,8 +72,8 @@ class TrialResult:
     """
 
     success: bool
-    outcome: str  # "held", "loose" (held, but moved more than the keep margin), "no_contact", "slipped",
-    # "dropped", "unstable"
+    outcome: str  # "held", "loose" (held, but moved more than the keep margin), "no_thumb" (held without
+    # the thumb, for a thumb type), "no_contact", "collision", "slipped", "dropped", "unstable"
     joints: np.ndarray
     palm_in_object: np.ndarray
     approached: float
@@ -183,6 +183,8 @@ class GraspWorld:
             return TrialResult(False, "dropped", joints, rel, went, closing_steps, steps, contacts, moved, turned)
         if moved > keep[0] or turned > keep[1]:
             return TrialResult(False, "loose", joints, rel, went, closing_steps, steps, contacts, moved, turned)
+        if type_index in THUMB_TYPES and not idx.thumb_touches(m, d, self.object_body):
+            return TrialResult(False, "no_thumb", joints, rel, went, closing_steps, steps, contacts, moved, turned)
         return TrialResult(True, "held", joints, rel, went, closing_steps, steps, contacts, moved, turned)
 
     def run_many(self, palm_poses: np.ndarray, types: np.ndarray, shake_axes: np.ndarray | None = None,
@@ -194,12 +196,6 @@ class GraspWorld:
         """
         d = mujoco.MjData(self.model)
         return [self.run(d, palm_poses[i], int(types[i]), shake_axes, keep) for i in range(len(types))]
-
-
-def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(15,) actuator targets HOLD_SQUEEZE beyond ``joints`` (20,) along the type's closing direction."""
-    direction = np.sign(hand.actuator_targets(grasp_type.final - grasp_type.init))
-    return np.clip(hand.actuator_targets(joints) + HOLD_SQUEEZE * direction, lo, hi)
 
 
 def shake_trajectory(R: np.ndarray, t: np.ndarray, shake_axes: np.ndarray | None,

@@ -23,6 +23,7 @@ class HandIndex:
     finger_qpos, finger_dof: (20,) int qpos / dof addresses in ``hand.joint_names`` order.
     ctrl_index: (15,) int actuator ids in ``hand.actuator_names`` order; ctrl_lo/hi their ranges.
     hand_body: (nbody,) bool, True for the hand's bodies.
+    thumb_body: (nbody,) bool, True for the thumb's links (the first finger of ``hand.link_names``).
     """
 
     palm_body: int
@@ -33,17 +34,21 @@ class HandIndex:
     ctrl_lo: np.ndarray
     ctrl_hi: np.ndarray
     hand_body: np.ndarray
+    thumb_body: np.ndarray
 
     @classmethod
     def of(cls, model: mujoco.MjModel, hand: Hand) -> HandIndex:
         ctrl = np.array([model.actuator(n).id for n in hand.actuator_names])
         body = np.zeros(model.nbody, dtype=bool)
         body[[model.body(n).id for n in hand.link_names]] = True
+        thumb = np.zeros(model.nbody, dtype=bool)
+        thumb[[model.body(n).id for n in hand.link_names if n.startswith("thumb_")]] = True
         lo, hi = model.actuator_ctrlrange[ctrl].T
         return cls(palm_body=model.body("palm").id, root_qpos=int(model.jnt_qposadr[model.joint("root").id]),
                    finger_qpos=np.array([model.joint(n).qposadr[0] for n in hand.joint_names]),
                    finger_dof=np.array([model.joint(n).dofadr[0] for n in hand.joint_names]),
-                   ctrl_index=ctrl, ctrl_lo=lo.copy(), ctrl_hi=hi.copy(), hand_body=body)
+                   ctrl_index=ctrl, ctrl_lo=lo.copy(), ctrl_hi=hi.copy(), hand_body=body,
+                   thumb_body=thumb)
 
     def place(self, d: mujoco.MjData, palm_pose: np.ndarray, joints: np.ndarray) -> None:
         """Palm (free joint and wrist mocap) at ``palm_pose`` (4, 4, world), fingers at ``joints`` (20,)."""
@@ -66,6 +71,14 @@ class HandIndex:
         one = h0 != h1
         other = np.where(h0, b[:, 1], b[:, 0])[one]
         return other, d.contact.dist[: d.ncon][one].copy()
+
+    def thumb_touches(self, model: mujoco.MjModel, d: mujoco.MjData, body: int) -> bool:
+        """True if a thumb link is in contact with ``body``."""
+        if d.ncon == 0:
+            return False
+        b = model.geom_bodyid[d.contact.geom[: d.ncon]]
+        touch = (self.thumb_body[b[:, 0]] & (b[:, 1] == body)) | (self.thumb_body[b[:, 1]] & (b[:, 0] == body))
+        return bool(np.any(touch))
 
     def contacts_with(self, model: mujoco.MjModel, d: mujoco.MjData, body: int) -> int:
         """Number of active contacts between the hand and ``body``."""

@@ -9,7 +9,7 @@ hand share one model. One execution, from the settled state:
 2. squeeze ``HOLD_SQUEEZE`` further along the closing direction, then lift the wrist by
    ``LIFT_HEIGHT`` over ``LIFT_STEPS`` and hold ``HOLD_STEPS``;
 3. success if the target object rose more than ``LIFT_SUCCESS`` (paper: 0.2 m) and still
-   touches the hand.
+   touches the hand (the thumb, for the types of ``hgc.sim.execution.THUMB_TYPES``).
 
 At most about 1000 steps per execution, as in the paper's evaluation.
 """
@@ -23,8 +23,7 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.sim.drop import scene_mjcf
-from hgc.sim.execution import CHUNK, GraspExecutor
-from hgc.sim.grasp_trial import squeeze_targets
+from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
 from hgc.sim.hand_state import unstable
 
 LIFT_HEIGHT = 0.25  # m the wrist rises
@@ -43,7 +42,8 @@ class LiftResult:
     outcome: "lifted", "dropped" (closed on the target, did not lift it), or the
     execution's early outcome ("collision", "no_contact", "unstable").
     joints: (20,) rad at the stall. palm_in_object: (4, 4) palm -> target frame at the
-    stall. approached: m travelled from the pre-grasp.
+    stall. approached: m travelled from the pre-grasp. shift (m) / turn (rad): how far the
+    fingers moved the object from its resting pose before they stalled.
     """
 
     success: bool
@@ -54,6 +54,9 @@ class LiftResult:
     approached: float
     steps: int
     contacts: int  # hand-target contacts after closing
+    shift: float = 0.0
+    turn: float = 0.0
+    palm_world: np.ndarray | None = None  # (4, 4) palm -> world at the stall
 
 
 class SceneGraspWorld:
@@ -92,7 +95,8 @@ class SceneGraspWorld:
         body = self.object_bodies[target_object]
         z0 = float(d.xpos[body, 2])
         stall = self.executor.approach_and_close(d, palm_pose, type_index, body, joints)
-        result = dict(joints=stall.joints, palm_in_object=stall.palm_in_target, approached=stall.approached)
+        result = dict(joints=stall.joints, palm_in_object=stall.palm_in_target, approached=stall.approached,
+                      shift=stall.shift, turn=stall.turn, palm_world=stall.palm_world)
         steps = stall.steps
         if stall.outcome != "closed":
             return LiftResult(False, stall.outcome, 0.0, steps=steps, contacts=0, **result)
@@ -111,4 +115,6 @@ class SceneGraspWorld:
             return LiftResult(False, "unstable", 0.0, steps=steps, contacts=stall.contacts, **result)
         lift = float(d.xpos[body, 2]) - z0
         ok = lift > LIFT_SUCCESS and idx.contacts_with(m, d, body) > 0
+        if ok and type_index in THUMB_TYPES and not idx.thumb_touches(m, d, body):
+            return LiftResult(False, "no_thumb", lift, steps=steps, contacts=stall.contacts, **result)
         return LiftResult(ok, "lifted" if ok else "dropped", lift, steps=steps, contacts=stall.contacts, **result)
