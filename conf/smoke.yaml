@@ -9,7 +9,7 @@ objects:
   decomposition: vhacd
   max_convex_parts: 12      # lets every smoke family keep its exact parts (no decomposition)
 grasps:
-  points_per_object: 16
+  points_per_object: 64      # dense enough that every smoke view gets positive labels
   depths: [0.03, 0.045]
   angles: 4
   types: [0, 1, 2, 3, 4]
@@ -23,5 +23,5 @@ scenes:
   num_views: 2
   width: 160
   height: 120
-  points_per_view: 2000
+  points_per_view: 4000
   trials_per_object: 60

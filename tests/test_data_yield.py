@@ -32,8 +32,13 @@ def test_empty_data_dir_names_every_command(data_yield, tmp_path, capsys):
     assert data_yield.main([str(tmp_path / "absent")]) == 1
 
 
-def test_grasp_figures_without_scenes(data_yield, grasp_library):
-    root, cfg = grasp_library
+def test_grasp_figures_without_scenes(data_yield, grasp_library, tmp_path):
+    import shutil
+
+    shared, cfg = grasp_library
+    root = tmp_path / "data"  # the library and its grasps only (other tests add scenes to the shared one)
+    for part in ("objects", "grasps"):
+        shutil.copytree(shared / part, root / part)
     figs = data_yield.measure(root, cfg, pen_samples=3, lift_samples=5, log=lambda _: None)
     assert len(figs["missing"]) == 1 and "flows.scenes" in figs["missing"][0]
     assert figs["objects_with_trials"] == figs["objects_in_library"] == 4

@@ -17,6 +17,11 @@ def test_pipeline_smoke_end_to_end(repo_root, tmp_path):
                        timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     assert "built 6" in r.stdout and "positive points per type" in r.stdout
+    from hgc.io import SceneStore
+
+    store = SceneStore(tmp_path)
+    views = [store.view(i) for i in range(store.num_views)]
+    assert views and all(v.graspable.any() for v in views), "a smoke view without any positive label"
     contract = repo_root.parent / "shared" / "checks" / "contract.py"
     if not contract.is_file():
         pytest.skip("contract checker not available")

@@ -115,15 +115,22 @@ def _some_labels(out, per_scene=4):
 
 
 def test_fingers_left_open_do_not_lift(scenes):
-    """Control: the labelled poses executed with the fingers held at the initial preset fail."""
+    """Control: the labelled poses executed by a hand whose final presets are its initial
+    ones (the fingers never close, nor squeeze) fail."""
+    from collections import OrderedDict
+
+    from hgc.hand import GraspType, Hand
+
     hand, cfg, out = scenes
+    open_hand = Hand(hand.description, OrderedDict((n, GraspType(n, t.index, t.init, t.init))
+                                                   for n, t in hand.grasp_types.items()))
     lifted = []
     for records, poses, labels, found in _some_labels(out):
-        world = SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent)
+        world = SceneGraspWorld(open_hand, records, poses, cfg.scenes.table_half_extent)
         d = mujoco.MjData(world.model)
         for i, r, c in found:
             P = make_pose(quat_to_matrix(labels[i].quaternion[r, c]), labels[i].position[r, c])
-            lifted.append(world.execute(d, P, int(c), i, hand.grasp_type(int(c)).init).success)
+            lifted.append(world.execute(d, P, int(c), i).success)
     assert len(lifted) >= 3 and np.mean(lifted) <= 0.1, f"open hand lifted {np.mean(lifted):.2f}"
 
 
