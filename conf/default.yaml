@@ -53,5 +53,5 @@ scenes:
   workspace: 0.5
   label_radius: 0.005
   table_negative_rate: 0.05
-  trials_per_object: 70    # in-scene executions per object (labels come from these)
+  trials_per_object: 80    # in-scene executions per object (labels come from these)
   max_approach_tilt: 90.0  # side grasps of standing objects included

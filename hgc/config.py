@@ -172,7 +172,7 @@ class ScenesConfig:
     label_radius: float = 0.005  # m, KD-tree radius for broadcasting labels (paper: 5 mm)
     table_negative_rate: float = 0.05  # share of table points sampled as labelled negatives (paper: 0.05)
     # Labels come from grasps executed in each settled scene (hgc.labels.scene_grasps):
-    trials_per_object: int = 70  # executions per scene object, shared evenly over grasp types
+    trials_per_object: int = 80  # executions per scene object, shared evenly over grasp types
     max_approach_tilt: float = 90.0  # deg from straight down: steepest approach of new in-scene candidates
 
     def num_scenes(self, split: str) -> int:

@@ -51,7 +51,7 @@ from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
 
 NUM_TYPES = 5
-FCL_CHECKS_PER_TRIAL = 60  # proposals checked with FCL per trial granted, at most (bounds the filter time)
+FCL_CHECKS_PER_TRIAL = 80  # proposals checked with FCL per trial granted, at most (bounds the filter time)
 
 
 @dataclass(frozen=True)
