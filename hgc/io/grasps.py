@@ -60,16 +60,23 @@ def fixed_list(values: np.ndarray, width: int, dtype) -> pa.FixedSizeListArray:
     return pa.FixedSizeListArray.from_arrays(flat, width)
 
 
-def trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
-    """An Arrow table in ``GRASP_SCHEMA`` from numpy columns (vectors as (K, n) arrays)."""
+def table_from_columns(schema: pa.Schema, columns: dict[str, np.ndarray]) -> pa.Table:
+    """An Arrow table in ``schema`` from numpy columns (vectors as (K, n) arrays, strings as any sequence)."""
     arrays = []
-    for field in GRASP_SCHEMA:
+    for field in schema:
         v = columns[field.name]
         if pa.types.is_fixed_size_list(field.type):
             arrays.append(fixed_list(v, field.type.list_size, field.type.value_type.to_pandas_dtype()))
+        elif pa.types.is_string(field.type):
+            arrays.append(pa.array([str(x) for x in v], type=field.type))
         else:
-            arrays.append(pa.array(np.asarray(v) if field.name != "object_id" else list(v), type=field.type))
-    return pa.Table.from_arrays(arrays, schema=GRASP_SCHEMA)
+            arrays.append(pa.array(np.asarray(v), type=field.type))
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
+    """An Arrow table in ``GRASP_SCHEMA`` from numpy columns (vectors as (K, n) arrays)."""
+    return table_from_columns(GRASP_SCHEMA, columns)
 
 
 def write_trials(root: str | Path, object_id: str, chunk: int, table: pa.Table, stats: dict) -> Path:

@@ -18,7 +18,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from hgc.io.grasps import NUM_JOINTS, fixed_list
+from hgc.io.grasps import NUM_JOINTS, table_from_columns
 from hgc.io.scenes import SPLITS, split_dir
 
 SCENE_TRIAL_SCHEMA = pa.schema([
@@ -46,16 +46,7 @@ def trials_path(root: str | Path, split: str, batch: int) -> Path:
 
 def scene_trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
     """An Arrow table in ``SCENE_TRIAL_SCHEMA`` from numpy columns (vectors as (K, n) arrays)."""
-    arrays = []
-    for field in SCENE_TRIAL_SCHEMA:
-        v = columns[field.name]
-        if pa.types.is_fixed_size_list(field.type):
-            arrays.append(fixed_list(v, field.type.list_size, field.type.value_type.to_pandas_dtype()))
-        elif pa.types.is_string(field.type):
-            arrays.append(pa.array([str(x) for x in v], type=field.type))
-        else:
-            arrays.append(pa.array(np.asarray(v), type=field.type))
-    return pa.Table.from_arrays(arrays, schema=SCENE_TRIAL_SCHEMA)
+    return table_from_columns(SCENE_TRIAL_SCHEMA, columns)
 
 
 def write_scene_trials(root: str | Path, split: str, batch: int, table: pa.Table) -> Path:
