@@ -26,8 +26,11 @@ __all__ = [
     "ObjectsConfig",
     "GraspsConfig",
     "ScenesConfig",
+    "ModelConfig",
+    "TrainConfig",
     "Config",
     "load_config",
+    "config_from_dict",
     "apply_override",
 ]
 
@@ -217,6 +220,70 @@ class ScenesConfig:
 
 
 @dataclass(frozen=True)
+class ModelConfig:
+    """HGC-Net (paper, section V): backbone size, heads and what prediction keeps."""
+
+    grouping: Literal["msg", "ssg"] = "msg"  # PointNet++ multi-scale (paper) or single-scale (public code)
+    width: float = 1.0  # multiplies every backbone MLP width
+    head_width: int = 128  # hidden width of the per-type heads
+    rotation: Literal["bins", "quaternion"] = "bins"  # bins + residuals (paper) or quaternion (geodesic loss)
+    joint_head: bool = True  # False: the hand closes from the initial toward the final preset
+    min_score: float = 0.5  # graspable probability a point needs to propose a grasp
+    max_candidates: int = 2000  # best-scored (point, type) pairs decoded before pose-NMS
+    nms_distance: float = 0.03  # m, pose-NMS position radius (paper)
+    nms_angle: float = 30.0  # deg, pose-NMS orientation radius (paper)
+
+    def __post_init__(self) -> None:
+        _require(0.1 <= self.width <= 4.0, "model.width", "must be in [0.1, 4]")
+        _require(self.head_width >= 8, "model.head_width", "must be >= 8")
+        _require(0.0 <= self.min_score < 1.0, "model.min_score", "must be in [0, 1)")
+        _require(self.max_candidates >= 1, "model.max_candidates", "must be >= 1")
+        _require(self.nms_distance >= 0, "model.nms_distance", "must be >= 0")
+        _require(0 <= self.nms_angle <= 180, "model.nms_angle", "must be in [0, 180] degrees")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training HGC-Net on the stored train-split views (``hgc.train``)."""
+
+    epochs: int = 12
+    max_views: int = 0  # cap on training views per epoch (0 = all)
+    val_scenes: int = 4  # train-split scenes held out for validation (their views are never trained on)
+    batch_size: int = 2  # views per step (global: split over torch.distributed processes)
+    num_points: int = 20000  # points sampled from each view (paper: 20,000)
+    lr: float = 0.001  # Adam
+    lr_decay: float = 0.5  # multiplies the learning rate every lr_decay_every epochs (paper: halved)
+    lr_decay_every: int = 4
+    weight_decay: float = 0.0
+    positive_weight: float = 10.0  # cross-entropy weight of graspable points (paper: 1 / 10)
+    pose_weight: float = 1.0  # weight of the wrist-pose terms (bins and residuals, or geodesic)
+    joint_weight: float = 1.0  # weight of the joint MSE
+    rotate: bool = True  # augmentation: random rotation about the table's z axis
+    jitter: float = 0.001  # m, std of Gaussian point jitter (augmentation; 0 = none)
+    threads: int = 2  # torch CPU threads
+    num_workers: int = 0  # DataLoader worker processes (0 = in the training process)
+    device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
+
+    def __post_init__(self) -> None:
+        _require(self.epochs >= 1, "train.epochs", "must be >= 1")
+        _require(self.max_views >= 0, "train.max_views", "must be >= 0 (0 = all views)")
+        _require(self.val_scenes >= 0, "train.val_scenes", "must be >= 0")
+        _require(self.batch_size >= 1, "train.batch_size", "must be >= 1")
+        _require(self.num_points >= 64, "train.num_points", "must be >= 64")
+        _require(self.lr > 0, "train.lr", "must be > 0")
+        _require(0 < self.lr_decay <= 1, "train.lr_decay", "must be in (0, 1]")
+        _require(self.lr_decay_every >= 1, "train.lr_decay_every", "must be >= 1")
+        _require(self.weight_decay >= 0, "train.weight_decay", "must be >= 0")
+        for key in ("positive_weight", "pose_weight", "joint_weight"):
+            _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0")
+        _require(self.jitter >= 0, "train.jitter", "must be >= 0")
+        _require(self.threads >= 1, "train.threads", "must be >= 1")
+        _require(self.num_workers >= 0, "train.num_workers", "must be >= 0")
+        _require(self.device == "auto" or self.device == "cpu" or self.device.startswith("cuda"), "train.device",
+                 "must be auto, cpu or cuda[:N]")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole pipeline's settings, one section per stage."""
 
@@ -225,6 +292,8 @@ class Config:
     objects: ObjectsConfig = field(default_factory=ObjectsConfig)
     grasps: GraspsConfig = field(default_factory=GraspsConfig)
     scenes: ScenesConfig = field(default_factory=ScenesConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
 
     def to_dict(self) -> dict[str, Any]:
         return _to_plain(self)
@@ -349,4 +418,9 @@ def load_config(path: str | Path | None = None, overrides: typing.Iterable[str] 
         tree = loaded
     for o in overrides:
         apply_override(tree, o)
+    return _build(Config, tree, "")
+
+
+def config_from_dict(tree: dict[str, Any]) -> Config:
+    """A :class:`Config` from a plain tree (``Config.to_dict()``, e.g. stored in a checkpoint)."""
     return _build(Config, tree, "")

@@ -1,0 +1,43 @@
+"""A ranked set of predicted hand grasps (contract: ``GraspPredictor.predict`` returns one)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from hgc.geometry import make_pose, quat_to_matrix
+
+
+@dataclass(frozen=True)
+class GraspSet:
+    """K grasps, best first. World frame, metres, radians.
+
+    positions: (K, 3) float palm origins. quaternions: (K, 4) float [w, x, y, z] palm
+    orientations. joints: (K, 20) float rad (hand's ``joint_names`` order). types: (K,) int
+    0-4. scores: (K,) float in [0, 1], graspable probability. point_indices: (K,) int, the
+    input cloud point each grasp was predicted at.
+    """
+
+    positions: np.ndarray
+    quaternions: np.ndarray
+    joints: np.ndarray
+    types: np.ndarray
+    scores: np.ndarray
+    point_indices: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.scores)
+
+    def select(self, index: np.ndarray) -> GraspSet:
+        """The grasps at ``index`` (int array or bool mask), in that order."""
+        return GraspSet(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+    def palm_poses(self) -> np.ndarray:
+        """(K, 4, 4) float palm -> world."""
+        return make_pose(quat_to_matrix(self.quaternions), self.positions)
+
+    @classmethod
+    def empty(cls) -> GraspSet:
+        return cls(np.zeros((0, 3)), np.zeros((0, 4)), np.zeros((0, 20)), np.zeros(0, dtype=np.int64),
+                   np.zeros(0), np.zeros(0, dtype=np.int64))

@@ -1,0 +1,59 @@
+"""Checkpoints: one file with the weights, the config, the hand constants and the history.
+
+Written atomically (temporary file, then rename), so a killed training never leaves a
+half checkpoint; loaded with ``torch.load(weights_only=True)`` (no pickled code runs).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from hgc.config import ModelConfig, config_from_dict
+from hgc.grasps.encoding import GraspCodec
+from hgc.model.hgc_net import HGCNet
+
+FORMAT = "hgc-net-1"  # bumped when the checkpoint layout changes
+SHIPPED_CHECKPOINT = Path(__file__).resolve().parent / "shipped" / "hgc-net.pt"  # the repo's own model
+
+
+def save_checkpoint(path: str | Path, model: torch.nn.Module, codec: GraspCodec, config: dict, epoch: int,
+                    **extra: Any) -> Path:
+    """Write ``path`` atomically. ``extra``: optimizer / scheduler states, metrics, run id, ..."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    module = model.module if hasattr(model, "module") else model  # DistributedDataParallel
+    payload = {"format": FORMAT, "model": module.state_dict(), "codec": codec.to_dict(), "config": config,
+               "epoch": epoch, **extra}
+    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
+    """Read a checkpoint; errors name the file and what to do."""
+    path = Path(path)
+    if not path.is_file():
+        hint = ("no model is shipped in this checkout; train one with `python -m flows.train` and pass its path"
+                if path == SHIPPED_CHECKPOINT else "train one with `python -m flows.train` (see --out)")
+        raise FileNotFoundError(f"{path}: checkpoint not found; {hint}")
+    try:
+        ckpt = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as e:  # noqa: BLE001 - any unreadable file is reported the same way
+        raise ValueError(f"{path}: not a readable torch checkpoint ({type(e).__name__}: {e})") from e
+    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
+        raise ValueError(f"{path}: not an HGC-Net checkpoint of format {FORMAT!r} "
+                         f"(found {ckpt.get('format') if isinstance(ckpt, dict) else type(ckpt).__name__!r})")
+    return ckpt
+
+
+def model_from_checkpoint(ckpt: dict) -> tuple[HGCNet, GraspCodec, ModelConfig]:
+    """The network with its weights, the codec and the model config of a loaded checkpoint."""
+    model_cfg = config_from_dict(ckpt["config"]).model
+    model = HGCNet.from_config(model_cfg)
+    model.load_state_dict(ckpt["model"])
+    return model.eval(), GraspCodec.from_dict(ckpt["codec"]), model_cfg

@@ -1,0 +1,78 @@
+"""The trained HGC-Net as a grasp predictor (contract: ``hgc.model.GraspPredictor``).
+
+    predictor = GraspPredictor.from_checkpoint("data/models/hgc-net.pt")
+    grasps = predictor.predict(points)  # (N, 3) world frame -> GraspSet, best first
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from hgc.config import ModelConfig
+from hgc.grasps.encoding import GraspCodec
+from hgc.grasps.grasp_set import GraspSet
+from hgc.model.checkpoint import SHIPPED_CHECKPOINT, load_checkpoint, model_from_checkpoint
+from hgc.model.decoding import decode_grasps
+from hgc.model.hgc_net import HGCNet
+
+MIN_POINTS = 32  # a cloud needs at least this many points for the backbone's neighbourhoods
+
+
+def check_cloud(points) -> np.ndarray:
+    """(N, 3) finite float cloud as float32, or a ValueError / TypeError saying what is wrong."""
+    if isinstance(points, torch.Tensor):
+        points = points.detach().cpu().numpy()
+    try:
+        arr = np.asarray(points, dtype=np.float32)
+    except (TypeError, ValueError) as e:
+        raise TypeError(f"predict: points must be an (N, 3) array of numbers, got {type(points).__name__}") from e
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"predict: points must have shape (N, 3) in the world frame, got {arr.shape}")
+    if len(arr) < MIN_POINTS:
+        raise ValueError(f"predict: the cloud has {len(arr)} points; at least {MIN_POINTS} are needed")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        raise ValueError(f"predict: {int(bad.sum())} of {len(arr)} points are NaN or infinite; drop them first")
+    return arr
+
+
+def resolve_device(name: str = "auto") -> torch.device:
+    """``auto``: CUDA when present, else CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+class GraspPredictor:
+    """HGC-Net + decoding + pose-NMS."""
+
+    def __init__(self, model: HGCNet, codec: GraspCodec, model_cfg: ModelConfig, device: str = "auto"):
+        self.device = resolve_device(device)
+        self.model = model.to(self.device).eval()
+        self.codec, self.cfg = codec, model_cfg
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path | None = None, device: str = "auto") -> GraspPredictor:
+        """Load a checkpoint written by training (``None``: the one shipped in the repo).
+
+        Raises: FileNotFoundError naming the path (train one with ``python -m flows.train``).
+        """
+        ckpt = load_checkpoint(SHIPPED_CHECKPOINT if path is None else path)
+        model, codec, model_cfg = model_from_checkpoint(ckpt)
+        return cls(model, codec, model_cfg, device)
+
+    @torch.inference_mode()
+    def predict(self, points) -> GraspSet:
+        """Grasps for one cloud.
+
+        Args: points: (N, 3) float m, world (table) frame, N >= 32, all finite.
+        Returns: :class:`GraspSet`, ranked by score, after pose-NMS (``model.nms_*``).
+        """
+        arr = check_cloud(points)
+        x = torch.from_numpy(arr).to(self.device)[None]
+        outputs = {k: v[0] for k, v in self.model(x).items()}
+        return decode_grasps(outputs, arr, self.codec, self.cfg.min_score, self.cfg.max_candidates,
+                             self.cfg.nms_distance, np.deg2rad(self.cfg.nms_angle))

@@ -1,0 +1,1 @@
+"""Training HGC-Net: samples from the scene store, the loop, validation metrics."""

@@ -1,0 +1,131 @@
+"""Training samples from the scene store: N points of a view and its labels as targets.
+
+Views are read once from :class:`hgc.io.SceneStore` and kept in memory sparsely (points,
+masks and only the positive labels, ~0.5 MB per 20,000-point view). Each sample draws
+``num_points`` points, turns the view about the table's z axis and jitters the points
+(augmentation), moves the labels with the rotation, and encodes them
+(:class:`hgc.grasps.encoding.GraspCodec`). Every draw comes from ``(seed, epoch, index)``,
+so a sample is the same in any process and any DataLoader worker.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from hgc.geometry import matrix_to_quat, quat_to_matrix
+from hgc.grasps.encoding import GraspCodec
+
+JITTER_CLIP = 3.0  # jitter is Gaussian, clipped at this many standard deviations
+
+
+@dataclass(frozen=True)
+class LabelledView:
+    """One view, labels kept only where positive. World frame, metres.
+
+    points: (N, 3) float32. labelled: (N,) bool. graspable: (N, 5) bool (False where not
+    labelled). The P positives: point, type (P,) int64; positions (P, 3), quaternions (P, 4),
+    joints (P, 20) float64. view_id: the store's id.
+    """
+
+    points: np.ndarray
+    labelled: np.ndarray
+    graspable: np.ndarray
+    point: np.ndarray
+    type: np.ndarray
+    positions: np.ndarray
+    quaternions: np.ndarray
+    joints: np.ndarray
+    view_id: str
+
+    @classmethod
+    def from_scene_view(cls, v) -> LabelledView:
+        """From a :class:`hgc.io.scenes.SceneView`."""
+        graspable = np.asarray(v.graspable, bool) & np.asarray(v.labelled, bool)[:, None]
+        n, c = np.nonzero(graspable)
+        return cls(np.asarray(v.points, np.float32), np.asarray(v.labelled, bool), graspable, n.astype(np.int64),
+                   c.astype(np.int64), np.asarray(v.positions[n, c], float), np.asarray(v.quaternions[n, c], float),
+                   np.asarray(v.joints[n, c], float), v.view_id)
+
+
+def load_views(store, indices) -> list[LabelledView]:
+    """The store's views ``indices`` (ints), in memory."""
+    return [LabelledView.from_scene_view(store.view(int(i))) for i in indices]
+
+
+def rotation_z(theta: float) -> np.ndarray:
+    """(3, 3) rotation by ``theta`` rad about the world z axis."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def sample_view(view: LabelledView, num_points: int, rng: np.random.Generator, rotate: bool, jitter: float):
+    """Draw points, augment, and return (points (M, 3), graspable (M, 5), labelled (M,), positives).
+
+    positives: point (P,) index into the M drawn points, type (P,), and the labels moved by
+    the augmentation: positions (P, 3), quaternions (P, 4), joints (P, 20).
+    """
+    n = len(view.points)
+    if n >= num_points:
+        idx = rng.choice(n, num_points, replace=False)
+    else:  # short view: every point once, then repeats
+        idx = np.concatenate([rng.permutation(n), rng.choice(n, num_points - n, replace=True)])
+    points = view.points[idx].astype(float)
+    graspable, labelled = view.graspable[idx], view.labelled[idx]
+    j, c = np.nonzero(graspable)
+    key = view.point * 5 + view.type  # sorted: nonzero() returns rows in point-major order
+    row = np.searchsorted(key, idx[j] * 5 + c)
+    positions, quats, joints = view.positions[row], view.quaternions[row], view.joints[row]
+    if rotate:
+        Rz = rotation_z(rng.uniform(0.0, 2.0 * np.pi))
+        points, positions = points @ Rz.T, positions @ Rz.T
+        quats = matrix_to_quat(Rz @ quat_to_matrix(quats))
+    if jitter > 0:
+        points = points + np.clip(rng.normal(0.0, jitter, points.shape), -JITTER_CLIP * jitter, JITTER_CLIP * jitter)
+    return points, graspable, labelled, {"point": j, "type": c, "positions": positions, "quaternions": quats,
+                                         "joints": joints}
+
+
+class ViewDataset(Dataset):
+    """Samples of :class:`LabelledView` s for :class:`hgc.model.hgc_net.HGCNet`."""
+
+    def __init__(self, views: list[LabelledView], codec: GraspCodec, num_points: int, seed: int,
+                 rotate: bool = True, jitter: float = 0.0):
+        self.views, self.codec, self.num_points = views, codec, num_points
+        self.seed, self.rotate, self.jitter = seed, rotate, jitter
+        self.epoch = 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = epoch
+
+    def __len__(self) -> int:
+        return len(self.views)
+
+    def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
+        rng = np.random.default_rng((self.seed, self.epoch, i))
+        points, graspable, labelled, pos = sample_view(self.views[i], self.num_points, rng, self.rotate, self.jitter)
+        t = self.codec.encode(points[pos["point"]], pos["positions"], pos["quaternions"], pos["joints"], pos["type"])
+        return {
+            "points": torch.from_numpy(points.astype(np.float32)),
+            "graspable": torch.from_numpy(graspable), "labelled": torch.from_numpy(labelled),
+            "point": torch.from_numpy(pos["point"]), "type": torch.from_numpy(pos["type"]),
+            "bins": torch.from_numpy(t.bins), "residuals": torch.from_numpy(t.residuals.astype(np.float32)),
+            "joints": torch.from_numpy(t.joints.astype(np.float32)),
+            "rotation": torch.from_numpy(t.rotation.astype(np.float32)),
+        }
+
+
+DENSE_KEYS = ("points", "graspable", "labelled")
+POSITIVE_KEYS = ("point", "type", "bins", "residuals", "joints", "rotation")
+
+
+def collate_views(samples: list[dict[str, torch.Tensor]]) -> dict[str, torch.Tensor]:
+    """Stack the dense arrays (B, N, ...), concatenate the positives with their ``view`` index."""
+    out = {k: torch.stack([s[k] for s in samples]) for k in DENSE_KEYS}
+    for k in POSITIVE_KEYS:
+        out[k] = torch.cat([s[k] for s in samples])
+    out["view"] = torch.cat([torch.full((len(s["point"]),), b, dtype=torch.long) for b, s in enumerate(samples)])
+    return out

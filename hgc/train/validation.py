@@ -1,0 +1,56 @@
+"""Validation of HGC-Net on whole views: loss terms, graspable AP per type, pose and joint errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from hgc.grasps.encoding import DEPTH, GraspCodec
+from hgc.model.decoding import decode_rows, graspable_scores
+from hgc.model.losses import LossWeights, hgc_losses
+from hgc.train.dataset import ViewDataset, collate_views
+from hgc.train.metrics import graspable_metrics, pose_errors
+
+
+@torch.inference_mode()
+def validate(model: torch.nn.Module, dataset: ViewDataset, codec: GraspCodec, type_names: list[str],
+             weights: LossWeights, device: torch.device) -> dict[str, float]:
+    """Metrics over every view of ``dataset`` (build it without augmentation).
+
+    Returns: loss terms (``loss/<term>``, mean over views), ``ap/<type>``, ``precision/<type>``,
+    ``recall/<type>``, ``positive_rate/<type>``, ``ap/mean``, and at positive points the
+    approach / rotation errors (deg), depth error (mm) and joint MAE (rad).
+    """
+    was_training = model.training
+    model.eval()
+    losses: dict[str, list[float]] = {}
+    scores, labels, Rp, Rt, dp, dt, jp, jt = [], [], [], [], [], [], [], []
+    for i in range(len(dataset)):
+        batch = {k: v.to(device) for k, v in collate_views([dataset[i]]).items()}
+        out = model(batch["points"])
+        for k, v in hgc_losses(out, batch, weights).items():
+            losses.setdefault(k, []).append(float(v))
+        lab = batch["labelled"][0]
+        scores.append(graspable_scores(out)[0][lab].float().cpu().numpy())
+        labels.append(batch["graspable"][0][lab].cpu().numpy())
+        n, c = batch["point"], batch["type"]
+        if len(n) == 0:
+            continue
+        R, depth, joints = decode_rows({k: v[0][n, c] for k, v in out.items()}, codec)
+        bins, res = batch["bins"].cpu().numpy(), batch["residuals"].double().cpu().numpy()
+        c_np = c.cpu().numpy()
+        span, init = codec.joint_span[c_np], codec.joint_init[c_np]
+        Rp.append(R)
+        Rt.append(batch["rotation"].double().cpu().numpy())
+        dp.append(depth)
+        dt.append(DEPTH.decode(bins[:, 3], res[:, 3]))
+        jt.append(init + batch["joints"].double().cpu().numpy() * span)
+        jp.append(None if joints is None else init + joints * span)
+    model.train(was_training)
+    metrics = {f"loss/{k}": float(np.mean(v)) for k, v in losses.items()}
+    if scores:
+        metrics.update(graspable_metrics(np.concatenate(scores), np.concatenate(labels), type_names))
+    if Rp:
+        metrics.update(pose_errors(np.concatenate(Rp), np.concatenate(Rt), np.concatenate(dp), np.concatenate(dt),
+                                   None if jp[0] is None else np.concatenate(jp), np.concatenate(jt)))
+    return metrics

@@ -1,0 +1,124 @@
+"""Bin encoding of grasp labels (hgc.grasps.encoding) and pose-NMS (hgc.grasps.nms)."""
+
+import numpy as np
+import pytest
+
+from hgc.geometry import matrix_to_quat, quat_to_matrix, random_rotation
+from hgc.grasps.encoding import AZIMUTH, BINS, DEPTH, ELEVATION, INPLANE, GraspCodec, angles_from_rotation, \
+    rotation_from_angles
+from hgc.grasps.nms import pose_nms, pose_nms_reference, rotation_angle_between
+from hgc.hand import load_hand
+
+
+@pytest.fixture(scope="module")
+def codec():
+    return GraspCodec.from_hand(load_hand())
+
+
+def random_labels(codec, rng, k=500):
+    """Random grasps whose closing point lies on the approach line through the point."""
+    R = np.stack([random_rotation(rng) for _ in range(k)])
+    R[:, :, 2] *= np.where(R[:, 2, 2] > 0, -1, 1)[:, None]  # approach from above: el <= 90 deg
+    R[:, :, 0] = np.cross(R[:, :, 1], R[:, :, 2])
+    types = rng.integers(0, 5, k)
+    points = rng.uniform(-0.2, 0.2, (k, 3))
+    depth = rng.uniform(0.0, 0.08, k)
+    pos = points + depth[:, None] * R[:, :, 2] - np.einsum("kij,kj->ki", R, codec.closing_points[types])
+    joints = codec.joint_init[types] + rng.uniform(-0.2, 1.2, (k, 20)) * (codec.joint_final - codec.joint_init)[types]
+    return points, pos, matrix_to_quat(R), joints, types
+
+
+def test_angles_round_trip():
+    rng = np.random.default_rng(0)
+    az, el, ip = rng.uniform(0, 2 * np.pi, 300), rng.uniform(0.01, np.pi / 2, 300), rng.uniform(-np.pi, np.pi, 300)
+    R = rotation_from_angles(az, el, ip)
+    assert np.allclose(R.transpose(0, 2, 1) @ R, np.eye(3), atol=1e-12)
+    assert np.allclose(np.linalg.det(R), 1.0)
+    az2, el2, ip2 = angles_from_rotation(R)
+    assert np.allclose(az2, az) and np.allclose(el2, el) and np.allclose(ip2, ip)
+
+
+def test_top_down_only_difference_of_azimuth_and_inplane_matters():
+    R1 = rotation_from_angles(np.array([0.3]), np.array([0.0]), np.array([0.5]))
+    R2 = rotation_from_angles(np.array([1.3]), np.array([0.0]), np.array([1.5]))
+    assert np.allclose(R1, R2)
+    assert np.allclose(R1[0, :, 2], [0, 0, -1])
+
+
+@pytest.mark.parametrize("spec", BINS)
+def test_bins_round_trip_and_range(spec):
+    v = np.random.default_rng(1).uniform(spec.start - spec.width, spec.start + (spec.count + 1) * spec.width, 1000)
+    b, r = spec.encode(v)
+    assert b.min() >= 0 and b.max() <= spec.count - 1
+    inside = (v >= spec.start) & (v < spec.start + spec.count * spec.width)
+    assert np.all(np.abs(r[inside]) <= 0.5 + 1e-9)
+    assert np.allclose(spec.decode(b, r), v)
+
+
+def test_public_code_bins():
+    assert (AZIMUTH.count, ELEVATION.count, INPLANE.count, DEPTH.count) == (6, 6, 12, 8)
+    assert np.isclose(np.rad2deg(AZIMUTH.width), 60) and np.isclose(np.rad2deg(ELEVATION.width), 15)
+    assert np.isclose(np.rad2deg(INPLANE.width), 30) and np.isclose(DEPTH.width, 0.01)
+
+
+def test_label_encode_decode_round_trip(codec):
+    rng = np.random.default_rng(2)
+    points, pos, quat, joints, types = random_labels(codec, rng)
+    t = codec.encode(points, pos, quat, joints, types)
+    assert t.bins.shape == (500, 4) and t.residuals.shape == (500, 4) and t.joints.shape == (500, 20)
+    p2, q2, j2 = codec.decode_targets(points, types, t)
+    assert np.abs(p2 - pos).max() < 1e-9
+    assert rotation_angle_between(q2, quat).max() < 1e-6
+    assert np.abs(j2 - joints).max() < 1e-9
+
+
+def test_residual_precision_bounds_the_error(codec):
+    """Decoding with the bin centre (residual 0) is off by at most half a bin per quantity."""
+    rng = np.random.default_rng(3)
+    points, pos, quat, joints, types = random_labels(codec, rng)
+    t = codec.encode(points, pos, quat, joints, types)
+    depth = DEPTH.decode(t.bins[:, 3], np.zeros(len(types)))
+    R = codec.decode_rotation_bins(t.bins, np.zeros_like(t.residuals))
+    R_true = quat_to_matrix(quat)
+    approach_err = np.arccos(np.clip(np.sum(R[:, :, 2] * R_true[:, :, 2], 1), -1, 1))
+    # Half an elevation bin plus half an azimuth bin (scaled by sin el) bounds the approach error.
+    assert approach_err.max() <= ELEVATION.width / 2 + AZIMUTH.width / 2 + 1e-9
+    assert np.abs(depth - DEPTH.decode(t.bins[:, 3], t.residuals[:, 3])).max() <= DEPTH.width / 2 + 1e-12
+
+
+def test_no_joint_head_decodes_final_preset(codec):
+    types = np.array([0, 3, 4])
+    R = rotation_from_angles(np.zeros(3), np.full(3, 0.5), np.zeros(3))
+    _, _, j = codec.decode(np.zeros((3, 3)), types, R, np.full(3, 0.03), None)
+    assert np.allclose(j, codec.joint_final[types])
+
+
+def test_codec_survives_a_dict(codec):
+    c2 = GraspCodec.from_dict(codec.to_dict())
+    assert all(np.allclose(getattr(c2, k), getattr(codec, k)) for k in GraspCodec.FIELDS)
+
+
+def test_pose_nms_matches_reference_and_suppresses_neighbours():
+    rng = np.random.default_rng(4)
+    k = 300
+    pos = rng.uniform(-0.05, 0.05, (k, 3))
+    quat = matrix_to_quat(rotation_from_angles(rng.uniform(0, 0.6, k), rng.uniform(0.2, 0.6, k),
+                                               rng.uniform(-0.5, 0.5, k)))
+    scores, types = rng.uniform(size=k), rng.integers(0, 2, k)
+    keep = pose_nms(pos, quat, scores, types)
+    assert np.array_equal(keep, pose_nms_reference(pos, quat, scores, types))
+    assert 1 < len(keep) < k
+    assert np.all(np.diff(scores[keep]) <= 0)
+    assert keep[0] == np.argmax(scores)
+    for i, a in enumerate(keep):  # no two kept grasps of one type are within both thresholds
+        for b in keep[:i]:
+            if types[a] == types[b]:
+                assert (np.linalg.norm(pos[a] - pos[b]) >= 0.03
+                        or rotation_angle_between(quat[a], quat[b]) >= np.deg2rad(30) - 1e-9)
+
+
+def test_pose_nms_keeps_distinct_types_and_far_grasps():
+    pos = np.array([[0, 0, 0], [0.001, 0, 0], [0.001, 0, 0], [0.2, 0, 0]], float)
+    quat = np.tile([1.0, 0, 0, 0], (4, 1))
+    keep = pose_nms(pos, quat, np.array([0.9, 0.8, 0.7, 0.6]), np.array([0, 0, 1, 0]))
+    assert keep.tolist() == [0, 2, 3]
