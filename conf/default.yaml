@@ -55,3 +55,30 @@ scenes:
   table_negative_rate: 0.05
   trials_per_object: 80    # in-scene executions per object (labels come from these)
   max_approach_tilt: 90.0  # side grasps of standing objects included
+model:
+  grouping: msg            # PointNet++ multi-scale grouping (paper); ssg = the public code's single scale
+  width: 1.0
+  head_width: 128
+  rotation: bins           # bins + residuals (paper); quaternion = geodesic-loss ablation
+  joint_head: true         # false: close from the initial toward the final preset (ablation)
+  min_score: 0.5
+  max_candidates: 2000
+  nms_distance: 0.03
+  nms_angle: 30.0
+train:
+  epochs: 20               # ~1 min per epoch on 2 cores at 144 training views
+  max_views: 0             # 0 = every training view each epoch
+  val_scenes: 4            # train-split scenes held out (16 views)
+  batch_size: 2
+  num_points: 20000
+  lr: 0.001
+  lr_decay: 0.5
+  lr_decay_every: 6
+  weight_decay: 0.0
+  positive_weight: 10.0
+  pose_weight: 1.0
+  joint_weight: 1.0
+  rotate: true
+  jitter: 0.001
+  threads: 2
+  device: auto

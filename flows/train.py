@@ -110,8 +110,9 @@ def summary(out: dict) -> str:
              f"{'type':<22}{'val AP':>8}{'val pos':>9}{'test AP':>9}{'test pos':>10}"]
     for n in names:
         b, t = out["best"], out["test"]
-        lines.append(f"{n:<22}{b.get(f'val/ap/{n}', float('nan')):>8.3f}{b.get(f'val/positive_rate/{n}', float('nan')):>9.3f}"
-                     f"{t.get(f'test/ap/{n}', float('nan')):>9.3f}{t.get(f'test/positive_rate/{n}', float('nan')):>10.3f}")
+        nan = float("nan")
+        lines.append(f"{n:<22}{b.get(f'val/ap/{n}', nan):>8.3f}{b.get(f'val/positive_rate/{n}', nan):>9.3f}"
+                     f"{t.get(f'test/ap/{n}', nan):>9.3f}{t.get(f'test/positive_rate/{n}', nan):>10.3f}")
     return "\n".join(lines)
 
 

@@ -246,14 +246,14 @@ class ModelConfig:
 class TrainConfig:
     """Training HGC-Net on the stored train-split views (``hgc.train``)."""
 
-    epochs: int = 12
+    epochs: int = 20
     max_views: int = 0  # cap on training views per epoch (0 = all)
     val_scenes: int = 4  # train-split scenes held out for validation (their views are never trained on)
     batch_size: int = 2  # views per step (global: split over torch.distributed processes)
     num_points: int = 20000  # points sampled from each view (paper: 20,000)
     lr: float = 0.001  # Adam
     lr_decay: float = 0.5  # multiplies the learning rate every lr_decay_every epochs (paper: halved)
-    lr_decay_every: int = 4
+    lr_decay_every: int = 6
     weight_decay: float = 0.0
     positive_weight: float = 10.0  # cross-entropy weight of graspable points (paper: 1 / 10)
     pose_weight: float = 1.0  # weight of the wrist-pose terms (bins and residuals, or geodesic)
@@ -261,7 +261,6 @@ class TrainConfig:
     rotate: bool = True  # augmentation: random rotation about the table's z axis
     jitter: float = 0.001  # m, std of Gaussian point jitter (augmentation; 0 = none)
     threads: int = 2  # torch CPU threads
-    num_workers: int = 0  # DataLoader worker processes (0 = in the training process)
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 
     def __post_init__(self) -> None:
@@ -278,7 +277,6 @@ class TrainConfig:
             _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0")
         _require(self.jitter >= 0, "train.jitter", "must be >= 0")
         _require(self.threads >= 1, "train.threads", "must be >= 1")
-        _require(self.num_workers >= 0, "train.num_workers", "must be >= 0")
         _require(self.device == "auto" or self.device == "cpu" or self.device.startswith("cuda"), "train.device",
                  "must be auto, cpu or cuda[:N]")
 

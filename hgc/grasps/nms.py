@@ -27,20 +27,29 @@ def pose_nms(positions: np.ndarray, quaternions: np.ndarray, scores: np.ndarray,
         scores: (K,) float. types: (K,) int.
     Returns: (M,) int64 indices into the inputs.
 
-    All pairs are compared at once (K x K booleans): call it on the top few thousand grasps.
+    Near pairs come from a KD-tree over the positions, then are filtered by type and angle;
+    the greedy pass visits each grasp once.
     """
+    from scipy.spatial import cKDTree
+
     order = np.argsort(-np.asarray(scores), kind="stable")
-    p, q, t = positions[order], quaternions[order], np.asarray(types)[order]
-    near = np.linalg.norm(p[:, None] - p[None], axis=-1) < distance
-    near &= t[:, None] == t[None]
-    near &= np.abs(q @ q.T) > np.cos(angle / 2.0)  # same test as rotation_angle_between < angle
+    p, q, t = np.asarray(positions, float)[order], np.asarray(quaternions, float)[order], np.asarray(types)[order]
+    if len(order) == 0:
+        return order.astype(np.int64)
+    pairs = cKDTree(p).query_pairs(distance * (1 - 1e-12), output_type="ndarray")  # i < j, |p_i - p_j| < distance
+    i, j = pairs[:, 0], pairs[:, 1]
+    same = (t[i] == t[j]) & (np.abs(np.sum(q[i] * q[j], axis=1)) > np.cos(angle / 2.0))  # angle < ``angle``
+    i, j = i[same], j[same]
+    by_first = np.argsort(i, kind="stable")
+    i, j = i[by_first], j[by_first]
+    starts = np.searchsorted(i, np.arange(len(order) + 1))
     suppressed = np.zeros(len(order), dtype=bool)
     keep = []
-    for i in range(len(order)):
-        if suppressed[i]:
+    for k in range(len(order)):
+        if suppressed[k]:
             continue
-        keep.append(i)
-        suppressed |= near[i]
+        keep.append(k)
+        suppressed[j[starts[k]:starts[k + 1]]] = True  # j > k: only later (worse) grasps
     return order[np.asarray(keep, dtype=np.int64)]
 
 

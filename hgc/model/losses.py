@@ -98,7 +98,8 @@ def hgc_losses(outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor
         terms[f"{name}_res"] = _per_view_mean(res, b, c, counts) if has else zero
     if "quaternion" in outputs:
         R = quaternion_to_matrix(outputs["quaternion"][b, n, c])
-        terms["rotation_geodesic"] = _per_view_mean(geodesic_angle(R, targets["rotation"].to(R.dtype)), b, c, counts) if has else zero
+        angle = geodesic_angle(R, targets["rotation"].to(R.dtype))
+        terms["rotation_geodesic"] = _per_view_mean(angle, b, c, counts) if has else zero
     if "joints" in outputs:
         pred_j = outputs["joints"][b, n, c]
         err = (pred_j - targets["joints"].to(pred_j.dtype)).pow(2).mean(dim=-1)

@@ -57,6 +57,16 @@ def mean_over_world(values: dict[str, float], world: World, device: torch.device
     return dict(zip(keys, (t / world.size).tolist(), strict=True))
 
 
+def average_buffers(model: torch.nn.Module, world: World) -> None:
+    """Average floating-point buffers (norm running statistics) over the processes."""
+    if not world.distributed:
+        return
+    for buf in model.buffers():
+        if buf.is_floating_point():
+            dist.all_reduce(buf)
+            buf /= world.size
+
+
 def barrier(world: World) -> None:
     if world.distributed:
         dist.barrier()

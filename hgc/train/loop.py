@@ -23,7 +23,15 @@ from hgc.model.hgc_net import HGCNet
 from hgc.model.losses import LossWeights, hgc_losses
 from hgc.model.predictor import resolve_device
 from hgc.train.dataset import ViewDataset, collate_views, load_views
-from hgc.train.distributed import World, barrier, close_world, init_world, local_device, mean_over_world
+from hgc.train.distributed import (
+    World,
+    average_buffers,
+    barrier,
+    close_world,
+    init_world,
+    local_device,
+    mean_over_world,
+)
 from hgc.train.validation import validate
 
 BEST_METRIC = "ap/mean"  # validation metric that picks the best checkpoint (higher is better)
@@ -104,7 +112,9 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
         optimizer.load_state_dict(ckpt["optimizer"])
         scheduler.load_state_dict(ckpt["scheduler"])
         start, history, best = ckpt["epoch"] + 1, list(ckpt["history"]), dict(ckpt["best"])
-    net = torch.nn.parallel.DistributedDataParallel(model) if world.distributed else model
+    # Buffers are not broadcast from rank 0 each step: every process keeps its own running
+    # statistics, averaged once per epoch (exact: see hgc.model.pointnet2.ViewNorm).
+    net = torch.nn.parallel.DistributedDataParallel(model, broadcast_buffers=False) if world.distributed else model
     local = tc.batch_size // world.size
     last = last_path_for(out)
     state = dict(extra_state or {})
@@ -131,6 +141,7 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
             metrics["train/views_per_s"] = batches.size / (time.perf_counter() - te)
             metrics["lr"] = optimizer.param_groups[0]["lr"]
             scheduler.step()
+            average_buffers(model, world)
             if world.is_main:
                 if len(val_set):
                     metrics.update({f"val/{k}": v for k, v in

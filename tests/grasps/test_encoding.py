@@ -4,8 +4,16 @@ import numpy as np
 import pytest
 
 from hgc.geometry import matrix_to_quat, quat_to_matrix, random_rotation
-from hgc.grasps.encoding import AZIMUTH, BINS, DEPTH, ELEVATION, INPLANE, GraspCodec, angles_from_rotation, \
-    rotation_from_angles
+from hgc.grasps.encoding import (
+    AZIMUTH,
+    BINS,
+    DEPTH,
+    ELEVATION,
+    INPLANE,
+    GraspCodec,
+    angles_from_rotation,
+    rotation_from_angles,
+)
 from hgc.grasps.nms import pose_nms, pose_nms_reference, rotation_angle_between
 from hgc.hand import load_hand
 

@@ -37,8 +37,8 @@ def test_terms_per_variant_are_finite_scalars(batch, rotation, joint_head):
     _, out = fake_outputs(layout, 2, 200)
     terms = hgc_losses(out, batch)
     expected = {"graspable", "depth_cls", "depth_res", "total"}
-    expected |= {f"{n}_{k}" for n in ("azimuth", "elevation", "inplane") for k in ("cls", "res")} if rotation == "bins" \
-        else {"rotation_geodesic"}
+    angle_terms = {f"{n}_{k}" for n in ("azimuth", "elevation", "inplane") for k in ("cls", "res")}
+    expected |= angle_terms if rotation == "bins" else {"rotation_geodesic"}
     expected |= {"joints"} if joint_head else set()
     assert set(terms) == expected
     assert all(v.ndim == 0 and torch.isfinite(v) for v in terms.values())

@@ -56,8 +56,8 @@ def test_rotation_turns_the_azimuth_and_keeps_elevation_and_depth(view, codec):
     from hgc.grasps.encoding import DEPTH, ELEVATION
 
     for i, spec in ((1, ELEVATION), (3, DEPTH)):
-        assert np.allclose(spec.decode(ta.bins[:, i], ta.residuals[:, i]), spec.decode(tb.bins[:, i], tb.residuals[:, i]),
-                           atol=1e-4)
+        va, vb = spec.decode(ta.bins[:, i], ta.residuals[:, i]), spec.decode(tb.bins[:, i], tb.residuals[:, i])
+        assert np.allclose(va, vb, atol=1e-4)
     assert np.allclose(ta.joints, tb.joints, atol=1e-6)
     from hgc.grasps.encoding import AZIMUTH
 

@@ -1,0 +1,73 @@
+"""HGC-Net training throughput (views/s) and peak memory at a config's training settings.
+
+    python benchmarks/training.py [--config conf/default.yaml] [--data-dir data] [--steps 10]
+
+Runs optimisation steps of the real loop's pieces (sampling + augmentation + encoding,
+forward, losses, backward, Adam) on stored train views and prints the median step time,
+views per second and the process's peak memory; ends with one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hgc.config import load_config  # noqa: E402
+from hgc.grasps.encoding import GraspCodec  # noqa: E402
+from hgc.hand import load_hand  # noqa: E402
+from hgc.io import SceneStore  # noqa: E402
+from hgc.model.hgc_net import HGCNet  # noqa: E402
+from hgc.model.losses import LossWeights, hgc_losses  # noqa: E402
+from hgc.train.dataset import ViewDataset, collate_views, load_views  # noqa: E402
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--config", default=None)
+    p.add_argument("--set", dest="overrides", action="append", default=[])
+    p.add_argument("--data-dir", default="data")
+    p.add_argument("--steps", type=int, default=10)
+    a = p.parse_args()
+    cfg = load_config(a.config, a.overrides)
+    tc = cfg.train
+    torch.set_num_threads(tc.threads)
+    store = SceneStore(a.data_dir, "train")
+    n_views = min(store.num_views, max(tc.batch_size * 2, 8))
+    ds = ViewDataset(load_views(store, range(n_views)), GraspCodec.from_hand(load_hand(cfg.hand.name)),
+                     tc.num_points, cfg.run.seed, tc.rotate, tc.jitter)
+    model = HGCNet.from_config(cfg.model)
+    opt = torch.optim.Adam(model.parameters(), lr=tc.lr)
+    weights = LossWeights(tc.positive_weight, tc.pose_weight, tc.joint_weight)
+    rng = np.random.default_rng(0)
+    times = []
+    for step in range(a.steps + 1):
+        t = time.perf_counter()
+        batch = collate_views([ds[int(i)] for i in rng.choice(n_views, tc.batch_size)])
+        loss = hgc_losses(model(batch["points"]), batch, weights)["total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        if step:  # the first step warms up
+            times.append(time.perf_counter() - t)
+    med = statistics.median(times)
+    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    figures = {"step_s_median": round(med, 3), "views_per_s": round(tc.batch_size / med, 3),
+               "batch_size": tc.batch_size, "num_points": tc.num_points, "threads": tc.threads,
+               "peak_rss_gb": round(peak_gb, 3)}
+    print(f"training: batch {tc.batch_size} x {tc.num_points} points, {tc.threads} threads: median step {med:.3f} s, "
+          f"{figures['views_per_s']:.2f} views/s; peak memory {peak_gb:.2f} GB")
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()

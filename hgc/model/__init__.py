@@ -1,0 +1,1 @@
+"""HGC-Net model: PointNet++ backbone layers, heads, losses and the predictor."""

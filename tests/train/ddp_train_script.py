@@ -1,0 +1,18 @@
+"""Run by tests/train/test_distributed.py under torchrun: train on a store, write the history.
+
+    torchrun --standalone --nproc-per-node 2 ddp_train_script.py DATA_DIR OUT.pt key=value ...
+"""
+
+import sys
+
+from hgc.config import load_config
+from hgc.grasps.encoding import GraspCodec
+from hgc.hand import load_hand
+from hgc.io import SceneStore
+from hgc.train.loop import train
+
+if __name__ == "__main__":
+    root, out, overrides = sys.argv[1], sys.argv[2], sys.argv[3:]
+    cfg = load_config(None, overrides)
+    hand = load_hand(cfg.hand.name)
+    train(cfg, SceneStore(root, "train"), out, hand.type_names, GraspCodec.from_hand(hand), progress=False)
