@@ -25,3 +25,11 @@ scenes:
   height: 120
   points_per_view: 4000
   trials_per_object: 60
+model:
+  width: 0.5               # a small, fast network: the smoke run checks the path, not the quality
+  head_width: 64
+train:
+  epochs: 2
+  val_scenes: 1            # of the 2 train scenes
+  batch_size: 2
+  num_points: 2000
