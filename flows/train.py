@@ -57,9 +57,8 @@ def test_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_names: list[
 def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: str | None,
                  world: World) -> dict:
     """Train (every process), track (main process only)."""
+    check_inputs(data_dir)
     store = SceneStore(data_dir, "train")
-    if store.num_views == 0:
-        raise FileNotFoundError(f"{data_dir}: no train-split views; make them with `python -m flows.scenes`")
     hand = load_hand(cfg.hand.name)
     codec = GraspCodec.from_hand(hand)
     run_id = load_checkpoint(resume).get("mlflow_run_id") if resume else None
@@ -116,7 +115,14 @@ def summary(out: dict) -> str:
     return "\n".join(lines)
 
 
+def check_inputs(data_dir: str | Path) -> None:
+    """Fail before any flow starts when there is nothing to train on."""
+    if SceneStore(data_dir, "train").num_views == 0:
+        raise FileNotFoundError(f"{data_dir}: no train-split views; make them with `python -m flows.scenes`")
+
+
 def main(args: StageArgs) -> None:
+    check_inputs(args.data_dir)
     out = args.extra.out or str(default_out(args.data_dir))
     resume = args.extra.resume
     if resume == "last":

@@ -116,3 +116,15 @@ def test_overfitting_two_views_drives_the_loss_down(codec):
         opt.step()
         first = float(loss.detach()) if first is None else first
     assert float(loss) <= 0.1 * first, (first, float(loss))
+
+
+def test_ablation_variant_quaternion_without_joint_head(tmp_path, codec):
+    """The Table I variant with a quaternion and no joint head predicts unit quaternions and the final preset."""
+    torch.manual_seed(1)
+    cfg = load_config(None, ["model.rotation=quaternion", "model.joint_head=false", "model.min_score=0.0",
+                             "model.width=0.25", "model.head_width=16"])
+    path = save_checkpoint(tmp_path / "q.pt", HGCNet.from_config(cfg.model), codec, cfg.to_dict(), epoch=0)
+    g = GraspPredictor.from_checkpoint(path, device="cpu").predict(
+        synthetic_view(codec, np.random.default_rng(3), n=1000).points)
+    assert len(g) > 0 and np.allclose(np.linalg.norm(g.quaternions, axis=1), 1)
+    assert np.allclose(g.joints, codec.joint_final[g.types])
