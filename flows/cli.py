@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hgc.config import Config, ConfigError, load_config
+from hgc.tracking import DEFAULT_TRACKING_URI
 
 DEFAULT_DATA_DIR = "data"
-DEFAULT_TRACKING_URI = "sqlite:///mlruns/mlflow.db"
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from flows.train import summary as train_summary
 from hgc.config import Config
 from hgc.hand import load_hand
 from hgc.model.checkpoint import load_checkpoint
+from hgc.tracking import DEFAULT_TRACKING_URI
 
 
 def trained_for(cfg: Config, data_dir: str) -> bool:
@@ -34,7 +35,7 @@ def trained_for(cfg: Config, data_dir: str) -> bool:
 
 
 @flow(name="hgc-pipeline")
-def pipeline_flow(cfg: Config, data_dir: str = "data", tracking_uri: str = "sqlite:///mlruns/mlflow.db") -> dict:
+def pipeline_flow(cfg: Config, data_dir: str = "data", tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
     def runner():
         return ThreadPoolTaskRunner(max_workers=cfg.run.workers)
 

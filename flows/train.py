@@ -23,7 +23,7 @@ from hgc.io import SceneStore
 from hgc.model.checkpoint import load_checkpoint
 from hgc.model.losses import LossWeights
 from hgc.model.predictor import resolve_device
-from hgc.tracking import Tracker, plot_curves
+from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, plot_curves
 from hgc.train.dataset import ViewDataset, load_views
 from hgc.train.distributed import World
 from hgc.train.loop import TrainResult, last_path_for, summary_line, train, world_of_env
@@ -95,7 +95,7 @@ def train_task(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: 
 
 @flow(name="hgc-train")
 def train_flow(cfg: Config, data_dir: str = "data", out: str | None = None,
-               tracking_uri: str = "sqlite:///mlruns/mlflow.db", resume: str | None = None) -> dict:
+               tracking_uri: str = DEFAULT_TRACKING_URI, resume: str | None = None) -> dict:
     return train_task(cfg, data_dir, out or str(default_out(data_dir)), tracking_uri, resume)
 
 

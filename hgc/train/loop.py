@@ -6,6 +6,7 @@ nothing about MLflow (``hgc.tracking``) or Prefect (``flows.train``).
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -178,7 +179,5 @@ def summary_line(metrics: dict[str, float]) -> str:
 
 def world_of_env() -> World:
     """The process's place in a torchrun launch (rank 0 of 1 otherwise), without joining a group."""
-    import os
-
     return World(int(os.environ.get("RANK", "0")), int(os.environ.get("WORLD_SIZE", "1")),
                  int(os.environ.get("LOCAL_RANK", "0")))
