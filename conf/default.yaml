@@ -61,7 +61,7 @@ model:
   head_width: 128
   rotation: bins           # bins + residuals (paper); quaternion = geodesic-loss ablation
   joint_head: true         # false: close from the initial toward the final preset (ablation)
-  min_score: 0.5
+  min_score: 0.1           # scores calibrate to ~10x the positive rate (positive_weight 10)
   max_candidates: 2000
   nms_distance: 0.03
   nms_angle: 30.0
@@ -80,5 +80,6 @@ train:
   joint_weight: 1.0
   rotate: true
   jitter: 0.001
+  ignore_radius: 0.0       # m; > 0 leaves negatives next to a positive of their type out of the loss
   threads: 2
   device: auto

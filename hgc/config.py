@@ -228,7 +228,10 @@ class ModelConfig:
     head_width: int = 128  # hidden width of the per-type heads
     rotation: Literal["bins", "quaternion"] = "bins"  # bins + residuals (paper) or quaternion (geodesic loss)
     joint_head: bool = True  # False: the hand closes from the initial toward the final preset
-    min_score: float = 0.5  # graspable probability a point needs to propose a grasp
+    # Graspable probability a (point, type) needs to propose a grasp. Not 0.5: with the
+    # positive weight 10 and ~0.5% positives (default data) a trained model's scores rarely
+    # pass 0.5 (top 1% of a test view: 0.14-0.63); grasps are ranked by score anyway.
+    min_score: float = 0.1
     max_candidates: int = 2000  # best-scored (point, type) pairs decoded before pose-NMS
     nms_distance: float = 0.03  # m, pose-NMS position radius (paper)
     nms_angle: float = 30.0  # deg, pose-NMS orientation radius (paper)
@@ -260,6 +263,9 @@ class TrainConfig:
     joint_weight: float = 1.0  # weight of the joint MSE
     rotate: bool = True  # augmentation: random rotation about the table's z axis
     jitter: float = 0.001  # m, std of Gaussian point jitter (augmentation; 0 = none)
+    # m: labelled negatives this close to a positive of the same type are left out of the
+    # graspable loss (0 = every labelled point counts, as in the paper); metrics use all labels.
+    ignore_radius: float = 0.0
     threads: int = 2  # torch CPU threads
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 
@@ -276,6 +282,7 @@ class TrainConfig:
         for key in ("positive_weight", "pose_weight", "joint_weight"):
             _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0")
         _require(self.jitter >= 0, "train.jitter", "must be >= 0")
+        _require(self.ignore_radius >= 0, "train.ignore_radius", "must be >= 0")
         _require(self.threads >= 1, "train.threads", "must be >= 1")
         _require(self.device == "auto" or self.device == "cpu" or self.device.startswith("cuda"), "train.device",
                  "must be auto, cpu or cuda[:N]")

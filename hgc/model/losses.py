@@ -67,7 +67,8 @@ def hgc_losses(outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor
 
     Args:
         outputs: :class:`hgc.model.hgc_net.HGCNet` outputs, each (B, N, 5, width).
-        targets: ``graspable`` (B, N, 5) bool and ``labelled`` (B, N) bool, dense; the P
+        targets: ``graspable`` (B, N, 5) bool and ``labelled`` (B, N) bool, dense; optional
+            ``ignore`` (B, N, 5) bool, point-types left out of the graspable term; the P
             positives (graspable and labelled) as ``view``, ``point``, ``type`` (P,) long
             indices and their labels ``bins`` (P, 4) long and ``residuals`` (P, 4) float
             (azimuth, elevation, inplane, depth), ``joints`` (P, 20) float normalized,
@@ -79,6 +80,8 @@ def hgc_losses(outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor
     cls_w = torch.tensor([1.0, weights.positive], dtype=logits.dtype, device=logits.device)
     ce = F.cross_entropy(logits.reshape(-1, 2), graspable.reshape(-1).long(), reduction="none").view(graspable.shape)
     w = cls_w[graspable.long()] * labelled[..., None]  # (B, N, 5); unlabelled points weigh 0
+    if "ignore" in targets:  # negatives next to a positive of their type (train.ignore_radius)
+        w = w * ~targets["ignore"]
     seg = ((ce * w).sum(dim=1) / w.sum(dim=1).clamp(min=1e-9)).sum(dim=1).mean()
     terms = {"graspable": seg}
 

@@ -22,6 +22,25 @@ from hgc.grasps.encoding import GraspCodec
 JITTER_CLIP = 3.0  # jitter is Gaussian, clipped at this many standard deviations
 
 
+def near_positive_negatives(points: np.ndarray, graspable: np.ndarray, labelled: np.ndarray,
+                            radius: float) -> np.ndarray:
+    """(N, 5) bool: labelled negatives of a type within ``radius`` of a positive of that type.
+
+    Args: points (N, 3) m; graspable (N, 5) bool; labelled (N,) bool; radius m (0: none).
+    """
+    from scipy.spatial import cKDTree
+
+    out = np.zeros(graspable.shape, dtype=bool)
+    if radius <= 0:
+        return out
+    for c in range(graspable.shape[1]):
+        pos = graspable[:, c]
+        if pos.any():
+            d, _ = cKDTree(points[pos]).query(points, distance_upper_bound=radius)
+            out[:, c] = (d < radius) & labelled & ~pos
+    return out
+
+
 @dataclass(frozen=True)
 class LabelledView:
     """One view, labels kept only where positive. World frame, metres.
@@ -93,9 +112,9 @@ class ViewDataset(Dataset):
     """Samples of :class:`LabelledView` s for :class:`hgc.model.hgc_net.HGCNet`."""
 
     def __init__(self, views: list[LabelledView], codec: GraspCodec, num_points: int, seed: int,
-                 rotate: bool = True, jitter: float = 0.0):
+                 rotate: bool = True, jitter: float = 0.0, ignore_radius: float = 0.0):
         self.views, self.codec, self.num_points = views, codec, num_points
-        self.seed, self.rotate, self.jitter = seed, rotate, jitter
+        self.seed, self.rotate, self.jitter, self.ignore_radius = seed, rotate, jitter, ignore_radius
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -111,6 +130,7 @@ class ViewDataset(Dataset):
         return {
             "points": torch.from_numpy(points.astype(np.float32)),
             "graspable": torch.from_numpy(graspable), "labelled": torch.from_numpy(labelled),
+            "ignore": torch.from_numpy(near_positive_negatives(points, graspable, labelled, self.ignore_radius)),
             "point": torch.from_numpy(pos["point"]), "type": torch.from_numpy(pos["type"]),
             "bins": torch.from_numpy(t.bins), "residuals": torch.from_numpy(t.residuals.astype(np.float32)),
             "joints": torch.from_numpy(t.joints.astype(np.float32)),
@@ -118,7 +138,7 @@ class ViewDataset(Dataset):
         }
 
 
-DENSE_KEYS = ("points", "graspable", "labelled")
+DENSE_KEYS = ("points", "graspable", "labelled", "ignore")
 POSITIVE_KEYS = ("point", "type", "bins", "residuals", "joints", "rotation")
 
 

@@ -35,7 +35,10 @@ from hgc.train.distributed import (
 )
 from hgc.train.validation import validate
 
-BEST_METRIC = "ap/mean"  # validation metric that picks the best checkpoint (higher is better)
+# Validation metric that picks the best checkpoint, lower is better. Not AP: on the default
+# data AP over 16 validation views moves by 2x between epochs (label noise), while the loss
+# (segmentation, pose and joints together) falls steadily.
+BEST_METRIC = "loss/total"
 
 
 @dataclass
@@ -98,7 +101,8 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
         raise ValueError(f"train.batch_size={tc.batch_size} must be a multiple of the {world.size} processes")
     out = Path(out)
     train_idx, val_idx = split_views(store, tc.val_scenes)
-    train_set = ViewDataset(load_views(store, train_idx), codec, tc.num_points, cfg.run.seed, tc.rotate, tc.jitter)
+    train_set = ViewDataset(load_views(store, train_idx), codec, tc.num_points, cfg.run.seed, tc.rotate, tc.jitter,
+                            tc.ignore_radius)
     val_set = ViewDataset(load_views(store, val_idx), codec, tc.num_points, cfg.run.seed + 1, False, 0.0)
     weights = LossWeights(tc.positive_weight, tc.pose_weight, tc.joint_weight)
 
@@ -147,7 +151,7 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
                 if len(val_set):
                     metrics.update({f"val/{k}": v for k, v in
                                     validate(model, val_set, codec, type_names, weights, device).items()})
-                value = metrics.get(f"val/{BEST_METRIC}", -metrics["train/total"])
+                value = -metrics.get(f"val/{BEST_METRIC}", metrics["train/total"])
                 improved = bool(np.isfinite(value) and value > best["value"])
                 if improved:
                     best = {"value": float(value), "metrics": metrics, "epoch": epoch}

@@ -111,3 +111,16 @@ def test_quaternion_and_geodesic_match_numpy():
     Rb = np.stack([random_rotation(rng) for _ in range(50)])
     ref = np.arccos(np.clip((np.trace(Ra @ Rb.transpose(0, 2, 1), axis1=1, axis2=2) - 1) / 2, -1, 1))
     assert np.allclose(geodesic_angle(torch.from_numpy(Ra), torch.from_numpy(Rb)).numpy(), ref, atol=1e-5)
+
+
+def test_ignored_point_types_get_no_graspable_gradient(batch):
+    raw, out = fake_outputs(HeadLayout(), 2, 200)
+    targets = dict(batch)
+    ignore = torch.zeros_like(batch["graspable"])
+    ignore[0, :50, 1] = True
+    targets["ignore"] = ignore & batch["labelled"][..., None] & ~batch["graspable"]
+    hgc_losses(out, targets)["total"].backward()
+    g = raw.grad[..., :2].abs().sum(-1)
+    assert (g[targets["ignore"]] == 0).all()
+    keep = batch["labelled"][..., None].expand_as(ignore) & ~targets["ignore"]
+    assert (g[keep] > 0).all()

@@ -113,3 +113,18 @@ def test_epoch_order_is_a_seeded_capped_permutation():
     assert epoch_order(10, 0, 0, 4, 2).shape == (2, 2)
     with pytest.raises(ValueError, match="batch_size"):
         epoch_order(1, 0, 0, 0, 2)
+
+
+def test_near_positive_negatives_matches_brute_force():
+    from hgc.train.dataset import near_positive_negatives
+
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(0, 0.1, (400, 3))
+    g = rng.uniform(size=(400, 5)) < 0.02
+    lab = rng.uniform(size=400) < 0.7
+    got = near_positive_negatives(pts, g, lab, 0.01)
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+    for c in range(5):
+        near = (d[:, g[:, c]] < 0.01).any(1) if g[:, c].any() else np.zeros(400, bool)
+        assert np.array_equal(got[:, c], near & lab & ~g[:, c])
+    assert not near_positive_negatives(pts, g, lab, 0.0).any()
