@@ -25,10 +25,11 @@ import numpy as np
 from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
 from hgc.geometry.sampling import even_surface_points
 from hgc.hand import Hand
+from hgc.records import RowRecords
 
 
 @dataclass(frozen=True)
-class GraspCandidates:
+class GraspCandidates(RowRecords):
     """K candidate grasps on one object, all arrays in the object frame.
 
     point_id: (K,) int, index of the surface point. point, normal: (K, 3) float, m / unit.
@@ -44,12 +45,6 @@ class GraspCandidates:
     type: np.ndarray
     position: np.ndarray
     quaternion: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.point_id)
-
-    def select(self, mask_or_index: np.ndarray) -> GraspCandidates:
-        return GraspCandidates(**{k: getattr(self, k)[mask_or_index] for k in self.__dataclass_fields__})
 
     def palm_poses(self) -> np.ndarray:
         """(K, 4, 4) float palm -> object frame."""

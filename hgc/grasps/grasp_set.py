@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from hgc.geometry import make_pose, quat_to_matrix
+from hgc.records import RowRecords
 
 
 @dataclass(frozen=True)
-class GraspSet:
+class GraspSet(RowRecords):
     """K grasps, best first. World frame, metres, radians.
 
     positions: (K, 3) float palm origins. quaternions: (K, 4) float [w, x, y, z] palm
@@ -25,13 +26,6 @@ class GraspSet:
     types: np.ndarray
     scores: np.ndarray
     point_indices: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.scores)
-
-    def select(self, index: np.ndarray) -> GraspSet:
-        """The grasps at ``index`` (int array or bool mask), in that order."""
-        return GraspSet(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
     def palm_poses(self) -> np.ndarray:
         """(K, 4, 4) float palm -> world."""

@@ -46,6 +46,7 @@ from hgc.hand import Hand
 from hgc.hand.collision import make_manager
 from hgc.io.grasps import read_object_grasps
 from hgc.objects.collision import fcl_objects
+from hgc.records import RowRecords
 from hgc.sim.drop import TABLE_THICKNESS
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
@@ -77,7 +78,7 @@ class ObjectLabels:
 
 
 @dataclass(frozen=True)
-class Proposals:
+class Proposals(RowRecords):
     """K grasp proposals on one object, object frame.
 
     row: (K,) int index into the object's surface points. type: (K,) int. palm: (K, 4, 4)
@@ -90,9 +91,6 @@ class Proposals:
     depth: np.ndarray
     angle: np.ndarray
     source: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.row)
 
 
 def lift_score(lift: np.ndarray) -> np.ndarray:
