@@ -6,6 +6,7 @@ half checkpoint; loaded with ``torch.load(weights_only=True)`` (no pickled code 
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ from hgc.config import ModelConfig, config_from_dict
 from hgc.grasps.encoding import GraspCodec
 from hgc.model.hgc_net import HGCNet
 
+INFERENCE_KEYS = ("format", "model", "codec", "config", "epoch", "metrics", "mlflow_run_id")  # kept by export
 FORMAT = "hgc-net-1"  # bumped when the checkpoint layout changes
 SHIPPED_CHECKPOINT = Path(__file__).resolve().parent / "shipped" / "hgc-net.pt"  # the repo's own model
 
@@ -57,3 +59,23 @@ def model_from_checkpoint(ckpt: dict) -> tuple[HGCNet, GraspCodec, ModelConfig]:
     model = HGCNet.from_config(model_cfg)
     model.load_state_dict(ckpt["model"])
     return model.eval(), GraspCodec.from_dict(ckpt["codec"]), model_cfg
+
+
+def export_checkpoint(src: str | Path, dst: str | Path = SHIPPED_CHECKPOINT, **provenance: Any) -> Path:
+    """Write a checkpoint without its training state (optimizer, history) and, beside it,
+    ``<dst>.json`` with its provenance: config, epoch, validation metrics, MLflow run id and
+    whatever ``provenance`` adds (e.g. data size). The repo's shipped model is made this way:
+
+        python -c "from hgc.model.checkpoint import export_checkpoint; export_checkpoint('data/models/hgc-net.pt')"
+    """
+    ckpt = load_checkpoint(src)
+    slim = {k: ckpt[k] for k in INFERENCE_KEYS if k in ckpt}
+    dst = Path(dst)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dst.with_name(f".tmp-{os.getpid()}-{dst.name}")
+    torch.save(slim, tmp)
+    os.replace(tmp, dst)
+    info = {"source": str(src), "epoch": ckpt["epoch"], "mlflow_run_id": ckpt.get("mlflow_run_id"),
+            "metrics": ckpt.get("metrics", {}), "config": ckpt["config"], **provenance}
+    dst.with_suffix(".json").write_text(json.dumps(info, indent=1, sort_keys=True) + "\n")
+    return dst

@@ -128,3 +128,18 @@ def test_ablation_variant_quaternion_without_joint_head(tmp_path, codec):
         synthetic_view(codec, np.random.default_rng(3), n=1000).points)
     assert len(g) > 0 and np.allclose(np.linalg.norm(g.quaternions, axis=1), 1)
     assert np.allclose(g.joints, codec.joint_final[g.types])
+
+
+def test_exported_checkpoint_predicts_the_same_and_records_provenance(checkpoint, tmp_path, codec):
+    import json
+
+    from hgc.model.checkpoint import export_checkpoint
+
+    dst = export_checkpoint(checkpoint, tmp_path / "ship" / "hgc-net.pt", train_views=12)
+    info = json.loads(dst.with_suffix(".json").read_text())
+    assert info["train_views"] == 12 and info["config"]["model"]["rotation"] == "bins"
+    assert "optimizer" not in load_checkpoint(dst)
+    cloud = synthetic_view(codec, np.random.default_rng(4), n=1500).points
+    a = GraspPredictor.from_checkpoint(checkpoint, device="cpu").predict(cloud)
+    b = GraspPredictor.from_checkpoint(dst, device="cpu").predict(cloud)
+    assert np.array_equal(a.point_indices, b.point_indices) and np.allclose(a.positions, b.positions)
