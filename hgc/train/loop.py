@@ -7,6 +7,7 @@ nothing about MLflow (``hgc.tracking``) or Prefect (``flows.train``).
 from __future__ import annotations
 
 import os
+import resource
 import sys
 import time
 from collections.abc import Callable
@@ -145,6 +146,7 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
             metrics = {f"train/{k}": v / len(batches) for k, v in sums.items()}
             metrics["train/views_per_s"] = batches.size / (time.perf_counter() - te)
             metrics["lr"] = optimizer.param_groups[0]["lr"]
+            metrics["train/peak_rss_gb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # Linux: KiB
             scheduler.step()
             average_buffers(model, world)
             if world.is_main:
