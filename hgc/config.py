@@ -266,6 +266,10 @@ class TrainConfig:
     # m: labelled negatives this close to a positive of the same type are left out of the
     # graspable loss (0 = every labelled point counts, as in the paper); metrics use all labels.
     ignore_radius: float = 0.0
+    # Object negatives the graspable loss uses: "labelled" (every labelled point, as stored)
+    # or "executed" (only where a grasp of that type was executed in the scene: the trial
+    # table, hgc.train.executed). Metrics always use every label.
+    negatives: Literal["labelled", "executed"] = "labelled"
     threads: int = 2  # torch CPU threads
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 

@@ -47,7 +47,8 @@ class LabelledView:
 
     points: (N, 3) float32. labelled: (N,) bool. graspable: (N, 5) bool (False where not
     labelled). The P positives: point, type (P,) int64; positions (P, 3), quaternions (P, 4),
-    joints (P, 20) float64. view_id: the store's id.
+    joints (P, 20) float64. view_id: the store's id. keep_negative: (N, 5) bool or None,
+    the negatives the graspable loss may use (None: all; see ``hgc.train.executed``).
     """
 
     points: np.ndarray
@@ -59,20 +60,32 @@ class LabelledView:
     quaternions: np.ndarray
     joints: np.ndarray
     view_id: str
+    keep_negative: np.ndarray | None = None
 
     @classmethod
-    def from_scene_view(cls, v) -> LabelledView:
+    def from_scene_view(cls, v, keep_negative: np.ndarray | None = None) -> LabelledView:
         """From a :class:`hgc.io.scenes.SceneView`."""
         graspable = np.asarray(v.graspable, bool) & np.asarray(v.labelled, bool)[:, None]
         n, c = np.nonzero(graspable)
         return cls(np.asarray(v.points, np.float32), np.asarray(v.labelled, bool), graspable, n.astype(np.int64),
                    c.astype(np.int64), np.asarray(v.positions[n, c], float), np.asarray(v.quaternions[n, c], float),
-                   np.asarray(v.joints[n, c], float), v.view_id)
+                   np.asarray(v.joints[n, c], float), v.view_id, keep_negative)
 
 
-def load_views(store, indices) -> list[LabelledView]:
-    """The store's views ``indices`` (ints), in memory."""
-    return [LabelledView.from_scene_view(store.view(int(i))) for i in indices]
+def load_views(store, indices, executed=None) -> list[LabelledView]:
+    """The store's views ``indices`` (ints), in memory.
+
+    executed: an :class:`hgc.train.executed.ExecutedPoints`: object negatives count only
+    where a grasp of their type was executed (table negatives always count).
+    """
+    out = []
+    for i in indices:
+        v = store.view(int(i))
+        keep = None
+        if executed is not None:
+            keep = executed.mask(v) | (np.asarray(v.object_index) < 0)[:, None]
+        out.append(LabelledView.from_scene_view(v, keep))
+    return out
 
 
 def rotation_z(theta: float) -> np.ndarray:
@@ -85,7 +98,8 @@ def sample_view(view: LabelledView, num_points: int, rng: np.random.Generator, r
     """Draw points, augment, and return (points (M, 3), graspable (M, 5), labelled (M,), positives).
 
     positives: point (P,) index into the M drawn points, type (P,), and the labels moved by
-    the augmentation: positions (P, 3), quaternions (P, 4), joints (P, 20).
+    the augmentation: positions (P, 3), quaternions (P, 4), joints (P, 20); and
+    keep_negative (M, 5) bool (all True when the view has no such mask).
     """
     n = len(view.points)
     if n >= num_points:
@@ -104,8 +118,9 @@ def sample_view(view: LabelledView, num_points: int, rng: np.random.Generator, r
         quats = matrix_to_quat(Rz @ quat_to_matrix(quats))
     if jitter > 0:
         points = points + np.clip(rng.normal(0.0, jitter, points.shape), -JITTER_CLIP * jitter, JITTER_CLIP * jitter)
+    keep = np.ones(graspable.shape, bool) if view.keep_negative is None else view.keep_negative[idx]
     return points, graspable, labelled, {"point": j, "type": c, "positions": positions, "quaternions": quats,
-                                         "joints": joints}
+                                         "joints": joints, "keep_negative": keep}
 
 
 class ViewDataset(Dataset):
@@ -130,7 +145,8 @@ class ViewDataset(Dataset):
         return {
             "points": torch.from_numpy(points.astype(np.float32)),
             "graspable": torch.from_numpy(graspable), "labelled": torch.from_numpy(labelled),
-            "ignore": torch.from_numpy(near_positive_negatives(points, graspable, labelled, self.ignore_radius)),
+            "ignore": torch.from_numpy(near_positive_negatives(points, graspable, labelled, self.ignore_radius)
+                                       | (labelled[:, None] & ~graspable & ~pos["keep_negative"])),
             "point": torch.from_numpy(pos["point"]), "type": torch.from_numpy(pos["type"]),
             "bins": torch.from_numpy(t.bins), "residuals": torch.from_numpy(t.residuals.astype(np.float32)),
             "joints": torch.from_numpy(t.joints.astype(np.float32)),

@@ -34,6 +34,7 @@ from hgc.train.distributed import (
     local_device,
     mean_over_world,
 )
+from hgc.train.executed import ExecutedPoints
 from hgc.train.validation import validate
 
 # Validation metric that picks the best checkpoint, lower is better. Not AP: on the default
@@ -102,8 +103,9 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
         raise ValueError(f"train.batch_size={tc.batch_size} must be a multiple of the {world.size} processes")
     out = Path(out)
     train_idx, val_idx = split_views(store, tc.val_scenes)
-    train_set = ViewDataset(load_views(store, train_idx), codec, tc.num_points, cfg.run.seed, tc.rotate, tc.jitter,
-                            tc.ignore_radius)
+    executed = ExecutedPoints(store.root, "train", cfg.scenes.label_radius) if tc.negatives == "executed" else None
+    train_set = ViewDataset(load_views(store, train_idx, executed), codec, tc.num_points, cfg.run.seed, tc.rotate,
+                            tc.jitter, tc.ignore_radius)
     val_set = ViewDataset(load_views(store, val_idx), codec, tc.num_points, cfg.run.seed + 1, False, 0.0)
     weights = LossWeights(tc.positive_weight, tc.pose_weight, tc.joint_weight)
 
