@@ -81,5 +81,6 @@ train:
   rotate: true
   jitter: 0.001
   ignore_radius: 0.0       # m; > 0 leaves negatives next to a positive of their type out of the loss
+  negatives: labelled      # or executed: object negatives only where that type was executed in the scene
   threads: 2
   device: auto
