@@ -22,3 +22,13 @@ scenes:
   objects_per_scene: 10
   num_views: 4
   points_per_view: 20000
+model:
+  grouping: msg            # the paper's multi-scale grouping
+train:
+  epochs: 80               # paper: Adam, lr 0.01 halved every 10 epochs, batch 32, 80 epochs
+  val_scenes: 100
+  batch_size: 32           # global: split over torchrun processes (one per GPU)
+  num_points: 20000
+  lr: 0.01
+  lr_decay: 0.5
+  lr_decay_every: 10
