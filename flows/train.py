@@ -38,7 +38,7 @@ def default_out(data_dir: str | Path) -> Path:
     return Path(data_dir) / "models" / "hgc-net.pt"
 
 
-def test_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_names: list[str]) -> dict[str, float]:
+def novel_object_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_names: list[str]) -> dict[str, float]:
     """The best model's validation metrics on the test split's views (novel objects)."""
     from hgc.model.checkpoint import model_from_checkpoint
 
@@ -80,7 +80,7 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume
                                 "data.processes": world.size})
         result = fit(tracker)
         version = tracker.register_model(f"checkpoints/best/{Path(out).name}", MODEL_NAME)
-        test = test_metrics(cfg, data_dir, Path(out), hand.type_names)
+        test = novel_object_metrics(cfg, data_dir, Path(out), hand.type_names)
         tracker.log_metrics(test, step=result.epochs_run)
         tracker.log_figure(plot_curves(tracking_uri, tracker.run_id, CURVE_KEYS), "curves.png")
         return {"run_id": tracker.run_id, "model_version": version, "best": result.best_metrics, "test": test,
