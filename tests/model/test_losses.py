@@ -99,7 +99,7 @@ def test_no_positives_gives_zero_pose_terms(batch):
     for k in ("residuals", "joints", "rotation"):
         empty[k] = batch[k][:0]
     terms = hgc_losses(out, empty)
-    assert all(float(v) == 0 for k, v in terms.items() if k not in ("graspable", "total"))
+    assert all(float(v.detach()) == 0 for k, v in terms.items() if k not in ("graspable", "total"))
 
 
 def test_quaternion_and_geodesic_match_numpy():
