@@ -25,6 +25,7 @@ def test_pipeline_smoke_end_to_end(repo_root, tmp_path):
     views = [store.view(i) for i in range(store.num_views)]
     assert views and all(v.graspable.any() for v in views), "a smoke view without any positive label"
     check_training_run(uri, r.stdout)
+    check_evaluation(repo_root, tmp_path, uri)
     contract = repo_root.parent / "shared" / "checks" / "contract.py"
     if not contract.is_file():
         pytest.skip("contract checker not available")
@@ -55,3 +56,23 @@ def check_training_run(uri: str, out: str) -> None:
     versions = client.search_model_versions("name='hgc-net'")
     assert [v.version for v in versions] == ["1"] or [int(v.version) for v in versions] == [1]
     assert "train: 2 epochs" in out
+
+
+def check_evaluation(repo_root, root, uri: str) -> None:
+    """flows.evaluate runs the trained model and the oracle on the smoke test scene and
+    writes the contract's JSON; the oracle's labels lift (they were kept because they did)."""
+    import json
+
+    for method, extra in (("hgc", ["--checkpoint", str(root / "models" / "hgc-net.pt")]), ("oracle", [])):
+        out = root / f"eval-{method}.json"
+        r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--method", method, "--data-dir", str(root),
+                            "--tracking-uri", uri, "--out", str(out), *extra], cwd=repo_root, env=dict(os.environ),
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-3000:]
+        res = json.loads(out.read_text())
+        for key in ("method", "success_rate", "completion_rate", "interpenetration_cm3", "time_per_view_s",
+                    "attempts", "objects", "scenes"):
+            assert key in res, key
+        assert res["method"] == method and res["scenes"] == 1 and 0 <= res["success_rate"] <= 1
+        if method == "oracle":
+            assert res["attempts"] > 0 and res["success_rate"] >= 0.9

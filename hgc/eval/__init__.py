@@ -1,0 +1,1 @@
+"""Evaluation in MuJoCo: the protocol, its figures, and the methods it compares."""
