@@ -115,7 +115,7 @@ def test_overfitting_two_views_drives_the_loss_down(codec):
         loss.backward()
         opt.step()
         first = float(loss.detach()) if first is None else first
-    assert float(loss) <= 0.1 * first, (first, float(loss))
+    assert float(loss.detach()) <= 0.1 * first, (first, float(loss.detach()))
 
 
 def test_ablation_variant_quaternion_without_joint_head(tmp_path, codec):
