@@ -47,7 +47,7 @@ def main() -> None:
                      tc.num_points, cfg.run.seed, tc.rotate, tc.jitter)
     model = HGCNet.from_config(cfg.model)
     opt = torch.optim.Adam(model.parameters(), lr=tc.lr)
-    weights = LossWeights(tc.positive_weight, tc.pose_weight, tc.joint_weight)
+    weights = LossWeights.from_config(tc)
     rng = np.random.default_rng(0)
     times = []
     for step in range(a.steps + 1):

@@ -20,13 +20,13 @@ from hgc.config import Config
 from hgc.grasps.encoding import GraspCodec
 from hgc.hand import load_hand
 from hgc.io import SceneStore
-from hgc.model.checkpoint import load_checkpoint
+from hgc.model.checkpoint import load_checkpoint, model_from_checkpoint
 from hgc.model.losses import LossWeights
 from hgc.model.predictor import resolve_device
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, plot_curves
 from hgc.train.dataset import ViewDataset, load_views
-from hgc.train.distributed import World
-from hgc.train.loop import TrainResult, last_path_for, summary_line, train, world_of_env
+from hgc.train.distributed import World, world_of_env
+from hgc.train.loop import TrainResult, last_path_for, summary_line, train
 from hgc.train.validation import validate
 
 EXPERIMENT = "hgc-train"
@@ -40,8 +40,6 @@ def default_out(data_dir: str | Path) -> Path:
 
 def novel_object_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_names: list[str]) -> dict[str, float]:
     """The best model's validation metrics on the test split's views (novel objects)."""
-    from hgc.model.checkpoint import model_from_checkpoint
-
     store = SceneStore(data_dir, "test")
     if store.num_views == 0:
         return {}
@@ -49,16 +47,14 @@ def novel_object_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_name
     device = resolve_device(cfg.train.device)
     ds = ViewDataset(load_views(store, range(store.num_views)), codec, cfg.train.num_points, cfg.run.seed + 2,
                      False, 0.0)
-    tc = cfg.train
-    weights = LossWeights(tc.positive_weight, tc.pose_weight, tc.joint_weight)
+    weights = LossWeights.from_config(cfg.train)
     return {f"test/{k}": v for k, v in validate(model.to(device), ds, codec, type_names, weights, device).items()}
 
 
 def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: str | None,
                  world: World) -> dict:
     """Train (every process), track (main process only)."""
-    check_inputs(data_dir)
-    store = SceneStore(data_dir, "train")
+    store = train_store(data_dir)
     hand = load_hand(cfg.hand.name)
     codec = GraspCodec.from_hand(hand)
     run_id = load_checkpoint(resume).get("mlflow_run_id") if resume else None
@@ -115,14 +111,16 @@ def summary(out: dict) -> str:
     return "\n".join(lines)
 
 
-def check_inputs(data_dir: str | Path) -> None:
-    """Fail before any flow starts when there is nothing to train on."""
-    if SceneStore(data_dir, "train").num_views == 0:
+def train_store(data_dir: str | Path) -> SceneStore:
+    """The train split's views; fails (before any flow, when called from ``main``) if there are none."""
+    store = SceneStore(data_dir, "train")
+    if store.num_views == 0:
         raise FileNotFoundError(f"{data_dir}: no train-split views; make them with `python -m flows.scenes`")
+    return store
 
 
 def main(args: StageArgs) -> None:
-    check_inputs(args.data_dir)
+    train_store(args.data_dir)  # fail before the flow starts when there is nothing to train on
     out = args.extra.out or str(default_out(args.data_dir))
     resume = args.extra.resume
     if resume == "last":

@@ -67,15 +67,13 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
     """
     attempts: list[Attempt] = []
     propose_s, pairs, scenes = [], 0, set()
-    world_of: dict[str, SceneGraspWorld] = {}
+    world, world_scene = None, None  # one scene's world at a time (a scene's views are stored together)
     for n, i in enumerate(indices):
         v = store.view(int(i))
-        if v.scene_id not in world_of:
-            world_of.clear()  # one scene's world at a time (views are grouped by scene)
+        if v.scene_id != world_scene:
             records = [library.get(oid) for oid, _ in v.objects]
-            world_of[v.scene_id] = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]),
-                                                   table_half_extent)
-        world = world_of[v.scene_id]
+            world = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]), table_half_extent)
+            world_scene = v.scene_id
         scenes.add(v.scene_id)
         pairs += len(v.objects)
         t0 = time.perf_counter()

@@ -171,6 +171,11 @@ class GraspCodec:
         angles = [spec.decode(bins[:, i], residuals[:, i]) for i, spec in enumerate(BINS[:3])]
         return rotation_from_angles(*angles)
 
+    def joints_from_normalized(self, types: np.ndarray, normalized: np.ndarray) -> np.ndarray:
+        """(K,) types, (K, 20) normalized joints -> (K, 20) rad: ``init + normalized * span``."""
+        types = np.asarray(types, dtype=int)
+        return self.joint_init[types] + np.asarray(normalized, float) * self.joint_span[types]
+
     def decode(self, points: np.ndarray, types: np.ndarray, rotation: np.ndarray, depth: np.ndarray,
                joints_normalized: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Targets -> grasps: positions (K, 3), quaternions (K, 4), joints (K, 20) rad.
@@ -186,8 +191,7 @@ class GraspCodec:
         positions = anchor - np.einsum("kij,kj->ki", rotation, self.closing_points[types])
         if joints_normalized is None:
             return positions, matrix_to_quat(rotation), self.joint_final[types].copy()
-        joints = self.joint_init[types] + np.asarray(joints_normalized, float) * self.joint_span[types]
-        return positions, matrix_to_quat(rotation), joints
+        return positions, matrix_to_quat(rotation), self.joints_from_normalized(types, joints_normalized)
 
     def decode_targets(self, points: np.ndarray, types: np.ndarray, targets: GraspTargets):
         """Exact inverse of :meth:`encode` up to the offset of the palm across the approach."""

@@ -22,18 +22,22 @@ FORMAT = "hgc-net-1"  # bumped when the checkpoint layout changes
 SHIPPED_CHECKPOINT = Path(__file__).resolve().parent / "shipped" / "hgc-net.pt"  # the repo's own model
 
 
-def save_checkpoint(path: str | Path, model: torch.nn.Module, codec: GraspCodec, config: dict, epoch: int,
-                    **extra: Any) -> Path:
-    """Write ``path`` atomically. ``extra``: optimizer / scheduler states, metrics, run id, ..."""
-    path = Path(path)
+def _save_atomic(payload: dict, path: Path) -> Path:
+    """torch.save to a temporary file beside ``path``, then rename: never a half file."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    module = model.module if hasattr(model, "module") else model  # DistributedDataParallel
-    payload = {"format": FORMAT, "model": module.state_dict(), "codec": codec.to_dict(), "config": config,
-               "epoch": epoch, **extra}
     tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
     torch.save(payload, tmp)
     os.replace(tmp, path)
     return path
+
+
+def save_checkpoint(path: str | Path, model: torch.nn.Module, codec: GraspCodec, config: dict, epoch: int,
+                    **extra: Any) -> Path:
+    """Write ``path`` atomically. ``extra``: optimizer / scheduler states, metrics, run id, ..."""
+    module = model.module if hasattr(model, "module") else model  # DistributedDataParallel
+    payload = {"format": FORMAT, "model": module.state_dict(), "codec": codec.to_dict(), "config": config,
+               "epoch": epoch, **extra}
+    return _save_atomic(payload, Path(path))
 
 
 def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
@@ -69,12 +73,7 @@ def export_checkpoint(src: str | Path, dst: str | Path = SHIPPED_CHECKPOINT, **p
         python -c "from hgc.model.checkpoint import export_checkpoint; export_checkpoint('data/models/hgc-net.pt')"
     """
     ckpt = load_checkpoint(src)
-    slim = {k: ckpt[k] for k in INFERENCE_KEYS if k in ckpt}
-    dst = Path(dst)
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = dst.with_name(f".tmp-{os.getpid()}-{dst.name}")
-    torch.save(slim, tmp)
-    os.replace(tmp, dst)
+    dst = _save_atomic({k: ckpt[k] for k in INFERENCE_KEYS if k in ckpt}, Path(dst))
     info = {"source": str(src), "epoch": ckpt["epoch"], "mlflow_run_id": ckpt.get("mlflow_run_id"),
             "metrics": ckpt.get("metrics", {}), "config": ckpt["config"], **provenance}
     dst.with_suffix(".json").write_text(json.dumps(info, indent=1, sort_keys=True) + "\n")

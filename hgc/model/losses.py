@@ -24,7 +24,6 @@ import torch.nn.functional as F
 
 from hgc.grasps.encoding import BINS
 
-ANGLE_BINS = tuple(spec.name for spec in BINS[:3])
 ACOS_EPS = 1e-6  # keeps arccos away from +-1, where its gradient is infinite
 
 
@@ -33,6 +32,11 @@ class LossWeights:
     positive: float = 10.0  # cross-entropy weight of the graspable class (paper)
     pose: float = 1.0
     joints: float = 1.0
+
+    @classmethod
+    def from_config(cls, train_cfg) -> LossWeights:
+        """From a :class:`hgc.config.TrainConfig` (``positive_weight``, ``pose_weight``, ``joint_weight``)."""
+        return cls(train_cfg.positive_weight, train_cfg.pose_weight, train_cfg.joint_weight)
 
 
 def quaternion_to_matrix(q: torch.Tensor) -> torch.Tensor:
@@ -90,9 +94,10 @@ def hgc_losses(outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor
     counts.index_put_((b, c), torch.ones_like(b), accumulate=True)  # (B, 5) positives per view and type
     zero = logits.sum() * 0.0  # keeps the graph (and DDP's gradient hooks) when there are no positives
     has = len(b) > 0
-    all_names = [spec.name for spec in BINS]
-    for name in (all_names if "azimuth_bin" in outputs else ["depth"]):
-        i = all_names.index(name)
+    for i, spec in enumerate(BINS):
+        name = spec.name
+        if f"{name}_bin" not in outputs:  # the quaternion variant has depth bins only
+            continue
         true_bin = targets["bins"][:, i]
         pred_res = outputs[f"{name}_res"][b, n, c].gather(1, true_bin[:, None])[:, 0]
         cls = F.cross_entropy(outputs[f"{name}_bin"][b, n, c], true_bin, reduction="none")

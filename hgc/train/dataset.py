@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from scipy.spatial import cKDTree
 from torch.utils.data import Dataset
 
 from hgc.geometry import matrix_to_quat, quat_to_matrix
@@ -28,8 +29,6 @@ def near_positive_negatives(points: np.ndarray, graspable: np.ndarray, labelled:
 
     Args: points (N, 3) m; graspable (N, 5) bool; labelled (N,) bool; radius m (0: none).
     """
-    from scipy.spatial import cKDTree
-
     out = np.zeros(graspable.shape, dtype=bool)
     if radius <= 0:
         return out

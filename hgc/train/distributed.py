@@ -29,14 +29,20 @@ class World:
         return self.size > 1
 
 
+def world_of_env() -> World:
+    """The process's place in a torchrun launch (rank 0 of 1 otherwise), without joining a group."""
+    return World(int(os.environ.get("RANK", "0")), int(os.environ.get("WORLD_SIZE", "1")),
+                 int(os.environ.get("LOCAL_RANK", "0")))
+
+
 def init_world(device: torch.device) -> World:
     """Join the process group when launched by torchrun; a single-process world otherwise."""
-    size = int(os.environ.get("WORLD_SIZE", "1"))
-    if size <= 1:
+    world = world_of_env()
+    if not world.distributed:
         return World()
     if not dist.is_initialized():
         dist.init_process_group(backend="nccl" if device.type == "cuda" else "gloo")
-    return World(dist.get_rank(), dist.get_world_size(), int(os.environ.get("LOCAL_RANK", "0")))
+    return World(dist.get_rank(), dist.get_world_size(), world.local_rank)
 
 
 def local_device(world: World, device: torch.device) -> torch.device:

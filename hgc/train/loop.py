@@ -6,7 +6,6 @@ nothing about MLflow (``hgc.tracking``) or Prefect (``flows.train``).
 
 from __future__ import annotations
 
-import os
 import resource
 import sys
 import time
@@ -26,7 +25,6 @@ from hgc.model.losses import LossWeights, hgc_losses
 from hgc.model.predictor import resolve_device
 from hgc.train.dataset import ViewDataset, collate_views, load_views
 from hgc.train.distributed import (
-    World,
     average_buffers,
     barrier,
     close_world,
@@ -107,7 +105,7 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
     train_set = ViewDataset(load_views(store, train_idx, executed), codec, tc.num_points, cfg.run.seed, tc.rotate,
                             tc.jitter, tc.ignore_radius)
     val_set = ViewDataset(load_views(store, val_idx), codec, tc.num_points, cfg.run.seed + 1, False, 0.0)
-    weights = LossWeights(tc.positive_weight, tc.pose_weight, tc.joint_weight)
+    weights = LossWeights.from_config(tc)
 
     torch.manual_seed(cfg.run.seed)
     model = HGCNet.from_config(cfg.model).to(device)
@@ -126,6 +124,7 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
     local = tc.batch_size // world.size
     last = last_path_for(out)
     state = dict(extra_state or {})
+    config = cfg.to_dict()  # stored in every checkpoint
     try:
         for epoch in range(start, tc.epochs):
             train_set.set_epoch(epoch)
@@ -162,11 +161,11 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
                 history.append(metrics)
                 kw = dict(optimizer=optimizer.state_dict(), scheduler=scheduler.state_dict(), history=history,
                           best=best, metrics=metrics, **state)
-                save_checkpoint(last, model, codec, cfg.to_dict(), epoch, **kw)
+                save_checkpoint(last, model, codec, config, epoch, **kw)
                 if on_checkpoint:
                     on_checkpoint(last, "last")
                 if improved:
-                    save_checkpoint(out, model, codec, cfg.to_dict(), epoch, **kw)
+                    save_checkpoint(out, model, codec, config, epoch, **kw)
                     if on_checkpoint:
                         on_checkpoint(out, "best")
                 if log:
@@ -184,8 +183,3 @@ def summary_line(metrics: dict[str, float]) -> str:
             "train/views_per_s"]
     return ", ".join(f"{k} {metrics[k]:.3f}" for k in keys if k in metrics)
 
-
-def world_of_env() -> World:
-    """The process's place in a torchrun launch (rank 0 of 1 otherwise), without joining a group."""
-    return World(int(os.environ.get("RANK", "0")), int(os.environ.get("WORLD_SIZE", "1")),
-                 int(os.environ.get("LOCAL_RANK", "0")))

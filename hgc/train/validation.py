@@ -39,13 +39,12 @@ def validate(model: torch.nn.Module, dataset: ViewDataset, codec: GraspCodec, ty
         R, depth, joints = decode_rows({k: v[0][n, c] for k, v in out.items()}, codec)
         bins, res = batch["bins"].cpu().numpy(), batch["residuals"].double().cpu().numpy()
         c_np = c.cpu().numpy()
-        span, init = codec.joint_span[c_np], codec.joint_init[c_np]
         Rp.append(R)
         Rt.append(batch["rotation"].double().cpu().numpy())
         dp.append(depth)
         dt.append(DEPTH.decode(bins[:, 3], res[:, 3]))
-        jt.append(init + batch["joints"].double().cpu().numpy() * span)
-        jp.append(None if joints is None else init + joints * span)
+        jt.append(codec.joints_from_normalized(c_np, batch["joints"].double().cpu().numpy()))
+        jp.append(None if joints is None else codec.joints_from_normalized(c_np, joints))
     model.train(was_training)
     metrics = {f"loss/{k}": float(np.mean(v)) for k, v in losses.items()}
     if scores:
