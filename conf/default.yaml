@@ -84,3 +84,13 @@ train:
   negatives: labelled      # or executed: object negatives only where that type was executed in the scene
   threads: 2
   device: auto
+evaluate:
+  per_object: 2            # grasps executed per object and view (paper: top 2)
+  mode: approach           # placed: the paper's looser mode (hand placed at the pose, no approach)
+  pregrasp_check: true     # drop HGC-Net grasps whose open hand at the pre-grasp pose holds cloud points
+  pregrasp_clearance: 0.002
+  min_score: 0.02          # HGC-Net decoding in the evaluation: candidates on every object for the top 2
+  max_candidates: 10000
+  graspit_proposals: 360   # per scene (paper: 360)
+  clearing_scenes: 2       # per (layout, object count)
+  clearing_counts: [4, 8, 12]

@@ -33,3 +33,7 @@ train:
   val_scenes: 1            # of the 2 train scenes
   batch_size: 2
   num_points: 2000
+evaluate:
+  graspit_proposals: 40    # a quick planner run
+  clearing_scenes: 1
+  clearing_counts: [2]

@@ -1,19 +1,31 @@
-"""Evaluate a grasp method in MuJoCo on the stored test scenes (Prefect flow, tracked in MLflow).
+"""Evaluate a grasp method in MuJoCo on test scenes of novel objects (Prefect flow, tracked in MLflow).
 
     python -m flows.evaluate [--config ...] [--checkpoint PATH|models:/NAME/VERSION]
-        [--method hgc|oracle|random] [--scenes N] [--seed S] [--out results.json]
+        [--method hgc|graspit|oracle|random] [--scenes N] [--seed S] [--objects-dir DIR]
+        [--mode approach|placed] [--clearing] [--out results.json]
 
-Views of the test split (novel objects) in ``--data-dir`` (``python -m flows.scenes``);
-``--scenes N`` uses the first N test scenes. Per view and object the best 2 grasps are
-executed by the data stages' execution (``hgc.eval.protocol``). Prints a table, writes
-JSON (``method``, ``success_rate``, ``completion_rate``, ``interpenetration_cm3``,
-``time_per_view_s``, ``attempts``, ``objects``, ``scenes``, per type) and logs an MLflow run
-(experiment ``hgc-evaluate``) with the JSON as an artifact. Without ``--checkpoint`` the
-shipped model is used.
+Scenes:
+- default: the stored test split in ``--data-dir`` (``python -m flows.scenes``, seed
+  ``run.seed``, labelled: the only scenes the ``oracle`` can run on);
+- ``--seed S``: new scenes of the library's test objects, built from S into
+  ``<data-dir>/benchmarks/`` (``hgc.eval.benchmark``; a re-run reuses them);
+- ``--objects-dir DIR``: new scenes of the meshes in DIR (.obj/.stl/.ply, any units),
+  imported into ``<data-dir>/benchmarks/<folder>/`` first.
+``--scenes N`` uses N scenes (default: all stored, or ``scenes.test_scenes`` new ones).
+
+Per view and object the best ``evaluate.per_object`` grasps are executed by the data
+stages' execution (``hgc.eval.protocol``; ``--mode placed``: the paper's looser mode).
+Prints a table, writes JSON (``method``, ``success_rate``, ``completion_rate``,
+``interpenetration_cm3``, ``time_per_view_s``, ``attempts``, ``objects``, ``scenes``, the
+grasp figures and per type), the grasps as pre-grasp / grasp / squeeze triples (``.npz``
+beside the JSON, ``hgc.eval.export``), and logs an MLflow run (experiment
+``hgc-evaluate``) with both as artifacts. ``--clearing`` runs the sequential clearing mode
+instead (``hgc.eval.clearing``). Without ``--checkpoint`` the shipped model is used.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import tempfile
 from pathlib import Path
@@ -22,93 +34,202 @@ from prefect import flow, task
 
 from flows.cli import StageArgs, make_parser, run_main
 from hgc.config import Config
-from hgc.eval.methods import hgc_method, oracle_method, random_method
-from hgc.eval.protocol import evaluate_views, summarize
-from hgc.grasps.encoding import GraspCodec
+from hgc.eval.protocol import MODES, evaluate_views, summarize
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.objects import ObjectLibrary
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model
 
 EXPERIMENT = "hgc-evaluate"
-METHODS = ("hgc", "oracle", "random")
+METHODS = ("hgc", "graspit", "oracle", "random")
 
 
-def evaluation_views(data_dir: str, scenes: int | None) -> tuple[SceneStore, list[int]]:
-    store = SceneStore(data_dir, "test")
+def evaluation_scenes(cfg: Config, data_dir: str, scenes: int | None, seed: int | None,
+                      objects_dir: str | None) -> tuple[str, str]:
+    """(scene root, object-library root) of the scenes to evaluate on; builds new ones when asked."""
+    if objects_dir is None and seed is None:
+        return data_dir, data_dir
+    from hgc.eval.benchmark import build_eval_scenes, library_root
+
+    root, _ = build_eval_scenes(cfg, data_dir, seed if seed is not None else cfg.run.seed,
+                                scenes or cfg.scenes.test_scenes, objects_dir=objects_dir)
+    return str(root), str(library_root(data_dir, objects_dir))
+
+
+def evaluation_views(root: str, scenes: int | None) -> tuple[SceneStore, list[int]]:
+    """The test-split store under ``root`` and the view indices of its first ``scenes`` scenes."""
+    store = SceneStore(root, "test")
     if store.num_views == 0:
-        raise FileNotFoundError(f"{data_dir}: no test-split views; make them with `python -m flows.scenes`")
+        raise FileNotFoundError(f"{root}: no test-split views; make them with `python -m flows.scenes` "
+                                f"or pass --seed to build new evaluation scenes")
     ids = store.metadata()["scene_id"].to_pylist()
-    keep = sorted(set(ids))[:scenes] if scenes else sorted(set(ids))
-    return store, [i for i, s in enumerate(ids) if s in set(keep)]
+    keep = set(sorted(set(ids))[:scenes] if scenes else ids)
+    return store, [i for i, s in enumerate(ids) if s in keep]
 
 
-@task(task_run_name="evaluate-{method}")
-def evaluate_task(cfg: Config, data_dir: str, method: str, checkpoint: str | None, scenes: int | None,
-                  seed: int) -> dict:
+def make_method(cfg: Config, method: str, checkpoint: str | None, library: ObjectLibrary, seed: int):
+    """The method's proposer: view -> GraspSet, ranked."""
+    from hgc.eval import methods
+
     hand = load_hand(cfg.hand.name)
-    store, indices = evaluation_views(data_dir, scenes)
+    ev = cfg.evaluate
     if method == "hgc":
         from hgc.model import GraspPredictor
 
-        propose = hgc_method(GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device))
-    elif method == "oracle":
-        propose = oracle_method()
-    else:
-        propose = random_method(GraspCodec.from_hand(hand), seed)
-    result = evaluate_views(store, indices, hand, ObjectLibrary(data_dir), propose, cfg.scenes.table_half_extent,
-                            log=print)
-    return summarize(method, result, hand.type_names)
+        predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
+                                                   max_candidates=ev.max_candidates)
+        return methods.hgc_method(predictor, hand if ev.pregrasp_check else None, ev.pregrasp_clearance)
+    if method == "graspit":
+        from hgc.eval.graspit import graspit_method
+
+        return graspit_method(hand, library, seed, proposals=ev.graspit_proposals)
+    if method == "oracle":
+        return methods.oracle_method()
+    from hgc.grasps.encoding import GraspCodec
+
+    return methods.random_method(GraspCodec.from_hand(hand), seed)
+
+
+@task(task_run_name="evaluate-{method}")
+def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
+                  scenes: int | None, seed: int, export: str | None) -> dict:
+    hand = load_hand(cfg.hand.name)
+    store, indices = evaluation_views(scene_root, scenes)
+    library = ObjectLibrary(library_root)
+    if method == "oracle" and not any(store.view(i).labelled.any() for i in indices[:1]):
+        raise ValueError("the oracle needs labelled views (the stored test split): drop --seed / --objects-dir")
+    propose = make_method(cfg, method, checkpoint, library, seed)
+    result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
+                            per_object=cfg.evaluate.per_object, mode=cfg.evaluate.mode, log=print)
+    out = summarize(method, result, hand.type_names)
+    if export:
+        from hgc.eval.export import export_attempts
+
+        out["grasps_file"] = str(export_attempts(export, hand, result["attempts"]))
+    return out
+
+
+@task(task_run_name="clearing-{method}")
+def clearing_task(cfg: Config, data_dir: str, method: str, checkpoint: str | None, seed: int) -> dict:
+    from hgc.eval.clearing import run_clearing
+
+    propose = make_method(cfg, method, checkpoint, ObjectLibrary(data_dir), seed)
+    out = run_clearing(cfg, data_dir, propose, seed, counts=tuple(cfg.evaluate.clearing_counts),
+                       scenes_per_setting=cfg.evaluate.clearing_scenes, log=print)
+    return {"method": method, **out}
+
+
+def _track(tracking_uri: str, method: str, params: dict, out: dict, files: list[str]) -> str:
+    with Tracker.start(tracking_uri, EXPERIMENT, tags={"stage": "evaluate", "method": method}) as tracker:
+        tracker.log_params(params)
+        flat = {k: v for k, v in out.items() if isinstance(v, int | float) and not isinstance(v, bool)}
+        tracker.log_metrics(flat, step=0)
+        tracker.log_dict(out, "results.json")
+        for f in files:
+            tracker.log_artifact(f)
+        return tracker.run_id
 
 
 @flow(name="hgc-evaluate")
 def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
-                  scenes: int | None = None, seed: int = 0, tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
-    out = evaluate_task(cfg, data_dir, method, checkpoint, scenes, seed)
-    with Tracker.start(tracking_uri, EXPERIMENT, tags={"stage": "evaluate", "method": method}) as tracker:
-        tracker.log_params({"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"],
-                            "views": out["views"], "seed": seed, "data.dir": data_dir})
-        tracker.log_metrics({k: out[k] for k in ("success_rate", "completion_rate", "time_per_view_s")}, step=0)
-        tracker.log_dict(out, "results.json")
-        out["mlflow_run_id"] = tracker.run_id
+                  scenes: int | None = None, seed: int | None = None, objects_dir: str | None = None,
+                  export: str | None = None, tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
+    scene_root, library_root = evaluation_scenes(cfg, data_dir, scenes, seed, objects_dir)
+    method_seed = cfg.run.seed if seed is None else seed
+    out = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export)
+    out["scene_root"] = scene_root
+    params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"], "views": out["views"],
+              "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "", "mode": cfg.evaluate.mode,
+              "evaluate": cfg.to_dict()["evaluate"]}
+    out["mlflow_run_id"] = _track(tracking_uri, method, params, out, [export] if export else [])
     return out
 
 
+@flow(name="hgc-clearing")
+def clearing_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
+                  seed: int = 0, tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
+    out = clearing_task(cfg, data_dir, method, checkpoint, seed)
+    params = {"method": method, "checkpoint": checkpoint or "shipped", "seed": seed, "data.dir": data_dir,
+              "mode": "clearing", "evaluate": cfg.to_dict()["evaluate"]}
+    out["mlflow_run_id"] = _track(tracking_uri, method, params, out, [])
+    return out
+
+
+def _rate(x) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def _num(x, fmt: str = ".2f") -> str:
+    return "-" if x is None else format(x, fmt)
+
+
 def table(out: dict) -> str:
-    lines = [f"method {out['method']}: SR {100 * out['success_rate']:.1f}%  CR {100 * out['completion_rate']:.1f}%  "
-             f"({out['attempts']} attempts, {out['objects']} view-objects, {out['views']} views, "
-             f"{out['scenes']} scenes, "
-             f"{out['time_per_view_s']:.3f} s per view to propose)"]
+    """The evaluation's figures as text: one summary line, a row per type, the outcomes."""
+    lines = [f"method {out['method']} ({out.get('mode', 'approach')}): SR {_rate(out['success_rate'])}  "
+             f"CR {_rate(out['completion_rate'])}  ({out['attempts']} attempts, {out['objects']} view-objects, "
+             f"{out['views']} views, {out['scenes']} scenes, {out['time_per_view_s']:.3f} s per view to propose)",
+             f"  interpenetration {_num(out['interpenetration_cm3'])} cm3, penetration at the stall "
+             f"{_num(out['penetration_mm'])} mm (max {_num(out['max_penetration_mm'])}), epsilon "
+             f"{_num(out['epsilon'], '.3f')}, force closure {_rate(out['force_closure_rate'])} "
+             f"of {out['closed']} closed",
+             f"  {'type':<20} {'attempts':>8} {'SR':>7} {'interpen.':>9} {'pen. mm':>8} {'epsilon':>8}"]
     for name, row in out["per_type"].items():
-        sr = "-" if row["success_rate"] is None else f"{100 * row['success_rate']:.1f}%"
-        lines.append(f"  {name:<20} {row['attempts']:>5} attempts  SR {sr}")
+        lines.append(f"  {name:<20} {row['attempts']:>8} {_rate(row['success_rate']):>7} "
+                     f"{_num(row['interpenetration_cm3']):>9} {_num(row['penetration_mm']):>8} "
+                     f"{_num(row['epsilon'], '.3f'):>8}")
     lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(out["outcomes"].items())))
+    return "\n".join(lines)
+
+
+def clearing_table(out: dict) -> str:
+    lines = [f"clearing, method {out['method']}:",
+             f"  {'layout':<11} {'objects':>7} {'scenes':>6} {'attempts':>8} {'SR':>7} {'cleared':>8}"]
+    for row in out["rows"]:
+        lines.append(f"  {row['layout']:<11} {row['objects_per_scene']:>7} {row['scenes']:>6} {row['attempts']:>8} "
+                     f"{_rate(row['success_rate']):>7} {_rate(row['clearing_rate']):>8}")
     return "\n".join(lines)
 
 
 def main(args: StageArgs) -> None:
     x = args.extra
-    if x.objects_dir:
-        raise NotImplementedError("--objects-dir is not supported yet; evaluate on the library's test split")
-    evaluation_views(str(args.data_dir), x.scenes)  # fail before the flow when there is nothing to evaluate
+    cfg = args.config
+    if x.mode:
+        cfg = dataclasses.replace(cfg, evaluate=dataclasses.replace(cfg.evaluate, mode=x.mode))
+    if x.objects_dir and not Path(x.objects_dir).is_dir():
+        raise FileNotFoundError(f"--objects-dir {x.objects_dir}: not a folder of meshes (.obj/.stl/.ply)")
+    if x.objects_dir is None and x.seed is None and not x.clearing:
+        evaluation_views(str(args.data_dir), x.scenes)  # fail before the flow when there is nothing to evaluate
     checkpoint = x.checkpoint
     if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
         checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
-    out = evaluate_flow(args.config, str(args.data_dir), x.method, checkpoint, x.scenes, x.seed, args.tracking_uri)
-    print(table(out))
+    if x.clearing:
+        seed = cfg.run.seed if x.seed is None else x.seed
+        out = clearing_flow(cfg, str(args.data_dir), x.method, checkpoint, seed, args.tracking_uri)
+        print(clearing_table(out))
+    else:
+        export = str(Path(x.out).with_suffix(".npz")) if x.out else None
+        out = evaluate_flow(cfg, str(args.data_dir), x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
+                            args.tracking_uri)
+        print(table(out))
     if x.out:
+        Path(x.out).parent.mkdir(parents=True, exist_ok=True)
         Path(x.out).write_text(json.dumps(out, indent=1) + "\n")
-        print(f"results: {x.out}")
+        print(f"results: {x.out}" + (f", grasps: {out['grasps_file']}" if out.get("grasps_file") else ""))
 
 
 def build_parser():
-    p = make_parser("flows.evaluate", "Evaluate grasps in MuJoCo on the test scenes (Prefect flow, MLflow run).")
+    p = make_parser("flows.evaluate", "Evaluate grasps in MuJoCo on test scenes (Prefect flow, MLflow run).")
     p.add_argument("--checkpoint", default=None, help="checkpoint path or models:/NAME/VERSION (default: shipped)")
     p.add_argument("--method", default="hgc", choices=METHODS)
-    p.add_argument("--scenes", type=int, default=None, help="use the first N test scenes (default: all)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random method")
-    p.add_argument("--objects-dir", default=None, help="a folder of user meshes (not supported yet)")
-    p.add_argument("--out", default=None, help="write the results as JSON here")
+    p.add_argument("--scenes", type=int, default=None, help="evaluate on N scenes (default: all stored)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="build new test scenes from this seed (default: the stored test split)")
+    p.add_argument("--objects-dir", default=None, help="a folder of user meshes (.obj/.stl/.ply) to build scenes of")
+    p.add_argument("--mode", default=None, choices=MODES,
+                   help="approach (default) or placed: the paper's looser mode (evaluate.mode)")
+    p.add_argument("--clearing", action="store_true",
+                   help="the sequential clearing mode (evaluate.clearing_*) instead of the per-view protocol")
+    p.add_argument("--out", default=None, help="write the results as JSON here (grasp triples beside it, .npz)")
     return p
 
 

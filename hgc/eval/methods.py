@@ -7,17 +7,30 @@ from __future__ import annotations
 
 import numpy as np
 
+from hgc.grasps.cloud_check import pregrasp_free
 from hgc.grasps.encoding import GraspCodec, rotation_from_angles
 from hgc.grasps.grasp_set import GraspSet
 from hgc.grasps.nms import pose_nms
+from hgc.hand import Hand
 
 RANDOM_DEPTH = 0.03  # m, closing point beyond the chosen point (the labels' median)
 RANDOM_PER_OBJECT = 8  # random proposals drawn per visible object
 
 
-def hgc_method(predictor):
-    """HGC-Net on the view's cloud (``GraspPredictor.predict``)."""
-    return lambda view: predictor.predict(view.points)
+def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0):
+    """HGC-Net on the view's cloud (``GraspPredictor.predict``).
+
+    Args:
+        hand: given, grasps whose open hand at the pre-grasp pose holds cloud points are
+            dropped (``hgc.grasps.cloud_check.pregrasp_free``, ``evaluate.pregrasp_check``).
+        clearance: m around the hand's geoms for that check.
+    """
+    def propose(view) -> GraspSet:
+        grasps = predictor.predict(view.points)
+        if hand is None:
+            return grasps
+        return grasps.select(np.flatnonzero(pregrasp_free(hand, grasps, view.points, clearance)))
+    return propose
 
 
 def oracle_method():

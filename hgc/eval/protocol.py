@@ -9,7 +9,14 @@ squeeze, lift 20 cm). Success: the object rose over 20 cm and stays in the hand.
 
 - success rate (SR) = successful attempts / attempts;
 - completion rate (CR) = (view, object) pairs with a successful attempt / (view, object)
-  pairs of the views' objects (an object no grasp was proposed for counts as not completed).
+  pairs of the views' objects (an object no grasp was proposed for counts as not completed);
+- per attempt also (``hgc.eval.grasp_metrics``): the interpenetration of the grasp as
+  proposed (cm^3 of target voxels inside the hand), and at the stall the deepest hand-object
+  MuJoCo contact (mm) and the force-closure epsilon of the hand-target contacts.
+
+Two modes: ``approach`` (the above, our protocol) and ``placed`` (the paper's looser one:
+the open hand is placed at the proposed pose, no pre-grasp and no approach, then closes,
+squeezes and lifts), so that numbers compare with the paper's Table I.
 """
 
 from __future__ import annotations
@@ -21,12 +28,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hgc.eval.grasp_metrics import interpenetration_cm3, stall_figures
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.objects import ObjectLibrary
 from hgc.sim.scene_grasp import SceneGraspWorld
 
 PER_OBJECT = 2  # grasps executed per object and view (paper: top 2)
+MODES = ("approach", "placed")
 
 
 @dataclass(frozen=True)
@@ -39,6 +48,12 @@ class Attempt:
     success: bool
     outcome: str
     lift: float
+    interpenetration_cm3: float = 0.0  # of the grasp as proposed, target at rest
+    penetration_mm: float | None = None  # deepest hand-object contact at the stall (None: never closed)
+    epsilon: float | None = None  # force-closure quality at the stall (None: never closed)
+    palm_pose: np.ndarray | None = None  # (4, 4) the proposed palm -> world
+    joints: np.ndarray | None = None  # (20,) the proposed joints
+    object_pose: np.ndarray | None = None  # (4, 4) the target object -> world at rest
 
 
 def pick_per_object(grasps: GraspSet, object_index: np.ndarray, per_object: int = PER_OBJECT) -> list[tuple[int, int]]:
@@ -56,15 +71,24 @@ def pick_per_object(grasps: GraspSet, object_index: np.ndarray, per_object: int 
     return out
 
 
+def _measure_into(figures: dict, world: SceneGraspWorld, record) -> Callable:
+    """An ``on_stall`` callback that stores the stall's figures (``stall_figures``) in ``figures``."""
+    return lambda d, body: figures.update(stall_figures(world.model, d, world.idx.hand_body, body, record))
+
+
 def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: Callable, table_half_extent: float,
-                   per_object: int = PER_OBJECT, log: Callable[[str], None] | None = None) -> dict:
+                   per_object: int = PER_OBJECT, mode: str = "approach",
+                   log: Callable[[str], None] | None = None) -> dict:
     """Run the protocol on the store's views ``indices``.
 
     Args:
         propose: view -> GraspSet (ranked); the time it takes is the method's time per view.
+        mode: "approach" (pre-grasp and guarded approach) or "placed" (the paper's looser mode).
     Returns: {"attempts": [Attempt], "pairs": (view, object) count, "propose_s": [s per view],
         "scenes": number of scenes}.
     """
+    if mode not in MODES:
+        raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)}")
     attempts: list[Attempt] = []
     propose_s, pairs, scenes = [], 0, set()
     world, world_scene = None, None  # one scene's world at a time (a scene's views are stored together)
@@ -82,17 +106,46 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         d = mujoco.MjData(world.model)
         poses = grasps.palm_poses()
         for o, k in pick_per_object(grasps, v.object_index, per_object):
-            r = world.execute(d, poses[k], int(grasps.types[k]), o, grasps.joints[k])
+            record = records[o]
+            stall: dict = {}
+            r = world.execute(d, poses[k], int(grasps.types[k]), o, grasps.joints[k], approach=mode == "approach",
+                              on_stall=_measure_into(stall, world, record))
+            vol = interpenetration_cm3(hand, poses[k], grasps.joints[k], record, v.objects[o][1])
             attempts.append(Attempt(v.view_id, o, v.objects[o][0], int(grasps.types[k]), float(grasps.scores[k]),
-                                    bool(r.success), r.outcome, float(r.lift)))
+                                    bool(r.success), r.outcome, float(r.lift), vol, stall.get("penetration_mm"),
+                                    stall.get("epsilon"), poses[k].copy(), np.asarray(grasps.joints[k]).copy(),
+                                    np.asarray(v.objects[o][1])))
         if log:
             done = [a for a in attempts if a.view_id == v.view_id]
             log(f"[{n + 1}/{len(indices)}] {v.view_id}: {sum(a.success for a in done)}/{len(done)} lifted")
-    return {"attempts": attempts, "pairs": pairs, "propose_s": propose_s, "scenes": len(scenes)}
+    return {"attempts": attempts, "pairs": pairs, "propose_s": propose_s, "scenes": len(scenes), "mode": mode}
+
+
+def _mean(values) -> float | None:
+    values = [x for x in values if x is not None]
+    return float(np.mean(values)) if values else None
+
+
+def grasp_figures(att: list[Attempt]) -> dict:
+    """Mean figures of some attempts: interpenetration over all, stall figures over those that closed."""
+    closed = [a for a in att if a.epsilon is not None]
+    return {
+        "interpenetration_cm3": _mean([a.interpenetration_cm3 for a in att]),
+        "penetration_mm": _mean([a.penetration_mm for a in closed]),
+        "max_penetration_mm": max((a.penetration_mm for a in closed), default=None),
+        "epsilon": _mean([a.epsilon for a in closed]),
+        "force_closure_rate": _mean([float(a.epsilon > 0) for a in closed]),
+        "closed": len(closed),
+    }
 
 
 def summarize(method: str, result: dict, type_names: list[str]) -> dict:
-    """The contract's figures (rates as fractions) plus per-type rows and outcome counts."""
+    """The contract's figures (rates as fractions) plus grasp figures, per-type rows and outcome counts.
+
+    interpenetration_cm3: mean over attempts of the proposed grasp's overlap with its target.
+    penetration_mm / epsilon / force_closure_rate: means over attempts whose fingers closed
+    on the target; max_penetration_mm: the largest of those.
+    """
     att = result["attempts"]
     ok = np.array([a.success for a in att], dtype=bool)
     done = {(a.view_id, a.object_index) for a in att if a.success}
@@ -100,7 +153,8 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
     for c, name in enumerate(type_names):
         mine = [a for a in att if a.type == c]
         per_type[name] = {"attempts": len(mine),
-                          "success_rate": float(np.mean([a.success for a in mine])) if mine else None}
+                          "success_rate": float(np.mean([a.success for a in mine])) if mine else None,
+                          **grasp_figures(mine)}
     outcomes: dict[str, int] = {}
     for a in att:
         outcomes[a.outcome] = outcomes.get(a.outcome, 0) + 1
@@ -108,7 +162,7 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
         "method": method,
         "success_rate": float(ok.mean()) if len(ok) else 0.0,
         "completion_rate": len(done) / result["pairs"] if result["pairs"] else 0.0,
-        "interpenetration_cm3": None,  # not measured yet (issue 9: voxel overlap of the closed hand)
+        **grasp_figures(att),
         "time_per_view_s": float(np.mean(result["propose_s"])) if result["propose_s"] else 0.0,
         "attempts": len(att),
         "objects": result["pairs"],
@@ -116,4 +170,5 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
         "views": len(result["propose_s"]),
         "per_type": per_type,
         "outcomes": outcomes,
+        "mode": result.get("mode", "approach"),
     }

@@ -7,18 +7,19 @@ sampling, table negatives) from ``make_rng(seed, "scenes", split, k)``.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from hgc.config import Config
+from hgc.config import Config, ScenesConfig
 from hgc.hand import Hand
 from hgc.io.grasps import grasp_object_ids
 from hgc.io.scene_trials import scene_trials_table, write_scene_trials
 from hgc.io.scenes import SceneView, write_scene_batch
-from hgc.labels.broadcast import broadcast_labels
-from hgc.labels.scene_grasps import label_scene
+from hgc.labels.broadcast import PointLabels, _unlabelled, broadcast_labels
+from hgc.labels.scene_grasps import ObjectLabels, label_scene
 from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
 from hgc.sim.camera import (
@@ -31,7 +32,7 @@ from hgc.sim.camera import (
     sample_camera_poses,
     sample_points,
 )
-from hgc.sim.drop import SettleError, scene_mjcf, settle
+from hgc.sim.drop import SettledScene, SettleError, scene_mjcf, settle
 
 OBJECT_REDRAWS = 2  # new object sets tried when a set will not settle (after settle's own pose redraws)
 SEEN_GROUPS = (0, 3)  # geom groups the camera sees: the table (0) and objects' collision parts (3)
@@ -55,6 +56,37 @@ def scene_object_pool(root, library: ObjectLibrary, split: str) -> list[str]:
     return pool
 
 
+def draw_ids(pool: Sequence[str], count: int, rng: np.random.Generator, repeat: bool = False) -> list[str]:
+    """``count`` object ids of ``pool``, distinct; at most all of ``pool``, unless ``repeat``: then
+    every object once plus random repeats up to ``count``."""
+    if count <= len(pool) or not repeat:
+        return [str(i) for i in rng.choice(list(pool), size=min(count, len(pool)), replace=False)]
+    extra = rng.choice(list(pool), size=count - len(pool), replace=True)
+    return [str(i) for i in rng.permutation(np.concatenate([list(pool), extra]))]
+
+
+def settle_objects(library: ObjectLibrary, pool: Sequence[str], count: int, sc: ScenesConfig,
+                   rng: np.random.Generator, repeat: bool = False) -> tuple[list[str], list, SettledScene]:
+    """Draw ``count`` objects of ``pool`` (:func:`draw_ids`) and drop them to rest.
+
+    A set that will not settle is replaced by a new draw (``OBJECT_REDRAWS`` times, after
+    ``settle``'s own pose redraws), as for the dataset's scenes.
+
+    Returns: (object ids, records, settled scene), in scene order.
+    Raises: SettleError from the last draw.
+    """
+    attempt = 0
+    while True:
+        ids = draw_ids(pool, count, rng, repeat)
+        records = [library.get(i) for i in ids]
+        try:
+            return ids, records, settle(records, sc, rng)
+        except SettleError:
+            attempt += 1
+            if attempt > OBJECT_REDRAWS:
+                raise
+
+
 def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene_index: int,
                      cfg: Config) -> tuple[list[SceneView], SceneTimes, dict[str, list]]:
     """Every labelled view of scene ``scene_index`` of ``split``, and the columns of its grasp trials."""
@@ -62,19 +94,40 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
     rng = make_rng(cfg.run.seed, "scenes", split, scene_index)
     pool = scene_object_pool(root, library, split)
     t0 = time.perf_counter()
-    for attempt in range(OBJECT_REDRAWS + 1):
-        ids = [str(i) for i in rng.choice(pool, size=min(sc.objects_per_scene, len(pool)), replace=False)]
-        records = [library.get(i) for i in ids]
-        try:
-            settled = settle(records, sc, rng)
-            break
-        except SettleError:
-            if attempt == OBJECT_REDRAWS:
-                raise
+    ids, records, settled = settle_objects(library, pool, sc.objects_per_scene, sc, rng)
     t1 = time.perf_counter()
     scene_id = f"{split}-{scene_index:05d}"
     labels, trials = label_scene(root, hand, records, settled.poses, cfg, scene_id, rng)
     t2 = time.perf_counter()
+    views, render_s = _render_views(records, ids, settled, cfg, rng, scene_id, labels)
+    t3 = time.perf_counter()
+    return views, SceneTimes(drop=t1 - t0, render=render_s, label=(t2 - t1) + (t3 - t2 - render_s)), trials
+
+
+def render_views(records: list, ids: list[str], settled: SettledScene, cfg: Config, rng: np.random.Generator,
+                 scene_id: str, labels: list[ObjectLabels] | None = None,
+                 num_views: int | None = None) -> list[SceneView]:
+    """The depth views of a settled scene as point clouds, labelled when ``labels`` is given.
+
+    Draws from ``rng`` in this order: the cameras, then per view the depth noise, the point
+    sample and (with labels) the sampled table negatives.
+
+    Args:
+        records, ids: the scene objects (``ObjectRecord``) and their ids, in scene order.
+        settled: their resting poses (``settled.poses`` (m, 4, 4) object -> world, m), region
+            centre and crop size.
+        labels: per object, from ``label_scene``; None = unlabelled views (graspable and
+            labelled all False, NaN poses, joints and scores), e.g. for evaluation scenes.
+        num_views: cameras to sample; None = ``scenes.num_views``.
+    Returns:
+        One :class:`SceneView` per camera, ``view_id`` ``<scene_id>-v<k>``.
+    """
+    return _render_views(records, ids, settled, cfg, rng, scene_id, labels, num_views)[0]
+
+
+def _render_views(records, ids, settled, cfg, rng, scene_id, labels=None, num_views=None) -> tuple[list, float]:
+    """:func:`render_views` and the seconds spent in the renderer itself."""
+    sc = cfg.scenes
     model = mujoco.MjModel.from_xml_string(scene_mjcf(records, settled.poses, sc.table_half_extent))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -84,7 +137,8 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
         body_to_object[model.body(f"obj{i}").id] = i
     geom_to_object = body_to_object[model.geom_bodyid]
     intr = Intrinsics.from_fovy(sc.width, sc.height, sc.fovy)
-    cameras = sample_camera_poses(rng, sc.num_views, sc.camera_distance, sc.camera_elevation, target=settled.target)
+    n_views = sc.num_views if num_views is None else num_views
+    cameras = sample_camera_poses(rng, n_views, sc.camera_distance, sc.camera_elevation, target=settled.target)
     objects = [(oid, settled.poses[i]) for i, oid in enumerate(ids)]
     views = []
     render_s = 0.0
@@ -103,14 +157,16 @@ def make_scene_views(root, hand: Hand, library: ObjectLibrary, split: str, scene
             pick = sample_points(len(pts), sc.points_per_view, rng)
             pts, pix = pts[pick], pix[pick]
             obj_index = geom_to_object[gid.reshape(-1)[pix]]
-            lab = broadcast_labels(pts, obj_index, labels, sc.label_radius, sc.table_negative_rate, rng)
+            if labels is None:
+                lab = PointLabels(*_unlabelled(len(pts)))
+            else:
+                lab = broadcast_labels(pts, obj_index, labels, sc.label_radius, sc.table_negative_rate, rng)
             views.append(SceneView(
                 points=pts.astype(np.float32), graspable=lab.graspable, positions=lab.positions,
                 quaternions=lab.quaternions, joints=lab.joints, object_index=obj_index.astype(np.int16),
                 objects=objects, camera_pose=cam.astype(np.float64), labelled=lab.labelled, scores=lab.scores,
                 view_id=f"{scene_id}-v{v}", scene_id=scene_id, view_index=v))
-    t3 = time.perf_counter()
-    return views, SceneTimes(drop=t1 - t0, render=render_s, label=(t2 - t1) + (t3 - t2 - render_s)), trials
+    return views, render_s
 
 
 def batch_scenes(split_total: int, per_batch: int, batch: int) -> range:

@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +48,9 @@ def resolve_device(name: str = "auto") -> torch.device:
     return torch.device(name)
 
 
+DECODING_KEYS = ("min_score", "max_candidates", "nms_distance", "nms_angle")  # ModelConfig fields of prediction only
+
+
 class GraspPredictor:
     """HGC-Net + decoding + pose-NMS."""
 
@@ -55,14 +60,21 @@ class GraspPredictor:
         self.codec, self.cfg = codec, model_cfg
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path | None = None, device: str = "auto") -> GraspPredictor:
+    def from_checkpoint(cls, path: str | Path | None = None, device: str = "auto", **decoding) -> GraspPredictor:
         """Load a checkpoint written by training (``None``: the one shipped in the repo).
 
+        Args:
+            decoding: replaces the checkpoint's ``model.min_score`` / ``max_candidates`` /
+                ``nms_distance`` / ``nms_angle`` (what prediction keeps; the network is the same).
         Raises: FileNotFoundError naming the path (train one with ``python -m flows.train``).
         """
         ckpt = load_checkpoint(SHIPPED_CHECKPOINT if path is None else path)
         model, codec, model_cfg = model_from_checkpoint(ckpt)
-        return cls(model, codec, model_cfg, device)
+        unknown = set(decoding) - set(DECODING_KEYS)
+        if unknown:
+            raise TypeError(f"GraspPredictor.from_checkpoint: {', '.join(sorted(unknown))} are not decoding settings "
+                            f"({', '.join(DECODING_KEYS)})")
+        return cls(model, codec, dataclasses.replace(model_cfg, **decoding), device)
 
     @torch.inference_mode()
     def predict(self, points) -> GraspSet:

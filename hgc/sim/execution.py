@@ -159,7 +159,8 @@ class GraspExecutor:
         return slice(q, q + 7), slice(v, v + 6)
 
     def approach_and_close(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target: int,
-                           joints: np.ndarray | None = None, hold_target: bool = False) -> Stall:
+                           joints: np.ndarray | None = None, hold_target: bool = False,
+                           approach: bool = True) -> Stall:
         """Steps 1-3 of the execution, from the state ``d`` holds (objects where they are).
 
         Args:
@@ -171,22 +172,24 @@ class GraspExecutor:
             hold_target: keep the target still during the approach (a floating object in
                 free space has no support: the touch would push it away); while the
                 fingers close it moves against the damping the caller set on its joint.
+            approach: False = the paper's looser evaluation: the open hand is placed at the
+                grasp pose itself (no pre-grasp, no approach, no collision check) and closes there.
         """
         m, hand, idx = self.model, self.hand, self.idx
         tq, tv = self._free_joint(target)
         rest = d.qpos[tq].copy()
         gt = hand.grasp_type(type_index)
-        start = pregrasp_pose(palm_pose)
+        start = pregrasp_pose(palm_pose, APPROACH_DISTANCE if approach else 0.0)
         idx.place(d, start, gt.init)
         d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.init)
         mujoco.mj_forward(m, d)
         before = body_pose(d, target)
         open_joints = hand.couple(d.qpos[idx.finger_qpos].copy())
-        if self.blocked(d, target)[1]:
+        if approach and self.blocked(d, target)[1]:
             return Stall("collision", open_joints, np.eye(4), 0.0, 0, 0)
         axis = palm_pose[:3, 2]
         step = APPROACH_SPEED * m.opt.timestep * APPROACH_CHUNK
-        n = int(np.ceil(APPROACH_DISTANCE / step))
+        n = int(np.ceil(APPROACH_DISTANCE / step)) if approach else 0
         steps, travelled = 0, 0.0
         for k in range(1, n + 1):
             travelled = min(k * step, APPROACH_DISTANCE)

@@ -16,6 +16,7 @@ At most about 1000 steps per execution, as in the paper's evaluation.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -83,23 +84,30 @@ class SceneGraspWorld:
         mujoco.mj_forward(m, self._start)
 
     def execute(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target_object: int,
-                joints: np.ndarray | None = None) -> LiftResult:
+                joints: np.ndarray | None = None, approach: bool = True,
+                on_stall: Callable[[mujoco.MjData, int], None] | None = None) -> LiftResult:
         """Grasp ``target_object`` (scene index) with the palm sent to ``palm_pose`` (4, 4, world).
 
         Args:
             joints: (20,) rad servo targets for closing; None = the type's final preset.
+            approach: False = the paper's looser mode: placed at the pose, no approach
+                (``GraspExecutor.approach_and_close``).
+            on_stall: called as ``on_stall(d, body)`` with the state at the stall (fingers
+                closed on the target, before the squeeze and lift), to measure the grasp.
         """
         m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
         mujoco.mj_copyData(d, m, self._start)
         body = self.object_bodies[target_object]
         z0 = float(d.xpos[body, 2])
-        stall = self.executor.approach_and_close(d, palm_pose, type_index, body, joints)
+        stall = self.executor.approach_and_close(d, palm_pose, type_index, body, joints, approach=approach)
         result = dict(joints=stall.joints, palm_in_object=stall.palm_in_target, approached=stall.approached,
                       shift=stall.shift, turn=stall.turn, palm_world=stall.palm_world)
         steps = stall.steps
         if stall.outcome != "closed":
             return LiftResult(False, stall.outcome, 0.0, steps=steps, contacts=0, **result)
+        if on_stall is not None:
+            on_stall(d, int(body))
         d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
         t = d.mocap_pos[0].copy()
         lost = 0

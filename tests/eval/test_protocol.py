@@ -26,5 +26,6 @@ def test_summary_rates():
     s = summarize("x", result, ["t0", "t1", "t2", "t3", "t4"])
     assert s["success_rate"] == 0.5 and s["completion_rate"] == 0.25  # one of 4 (view, object) pairs done
     assert s["attempts"] == 4 and s["views"] == 2 and np.isclose(s["time_per_view_s"], 0.2)
-    assert s["per_type"]["t4"] == {"attempts": 2, "success_rate": 0.5} and s["per_type"]["t1"]["success_rate"] is None
+    assert s["per_type"]["t4"]["attempts"] == 2 and s["per_type"]["t4"]["success_rate"] == 0.5
+    assert s["per_type"]["t1"]["success_rate"] is None
     assert s["outcomes"] == {"lifted": 2, "dropped": 1, "collision": 1}

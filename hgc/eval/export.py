@@ -1,0 +1,77 @@
+"""Grasps as pre-grasp / grasp / squeeze triples, for other benchmarks to replay.
+
+The layout of DexGraspBench (BODex's MuJoCo benchmark): each grasp is three hand
+configurations, each a wrist pose plus joint positions, ``[x, y, z, qw, qx, qy, qz,
+joint_1 .. joint_J]`` (m, unit quaternion, rad), through which the hand is driven in order.
+Ours, per executed attempt:
+
+- ``pregrasp_qpos``: the open hand (the type's initial preset) ``APPROACH_DISTANCE`` back
+  along the approach axis (where our execution starts);
+- ``grasp_qpos``: the proposed palm pose and joints;
+- ``squeeze_qpos``: the same pose, joints ``HOLD_SQUEEZE`` further along the type's closing
+  direction (what our execution squeezes to), within the joint limits.
+
+Wrist poses are in the target object's frame (origin at its centre of mass), as a
+single-object benchmark replays them; ``object_pose`` (object -> world) puts them back in
+the scene. One ``.npz`` per evaluation, beside its JSON.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hgc.geometry import matrix_to_quat
+from hgc.hand import Hand
+from hgc.sim.execution import APPROACH_DISTANCE, HOLD_SQUEEZE, pregrasp_pose
+
+
+def qpos(palm_pose: np.ndarray, joints: np.ndarray) -> np.ndarray:
+    """(K, 7 + J) rows ``[position, quaternion wxyz, joints]`` from (K, 4, 4) poses and (K, J) joints."""
+    q = matrix_to_quat(palm_pose[:, :3, :3]).reshape(-1, 4)
+    return np.concatenate([palm_pose[:, :3, 3], q, joints], axis=1)
+
+
+def grasp_triples(hand: Hand, palm_pose: np.ndarray, joints: np.ndarray, types: np.ndarray,
+                  object_pose: np.ndarray) -> dict[str, np.ndarray]:
+    """The three configurations of K grasps, wrist poses in their objects' frames.
+
+    Args:
+        palm_pose: (K, 4, 4) palm -> world. joints: (K, 20) rad. types: (K,) int 0-4.
+        object_pose: (K, 4, 4) each grasp's target object -> world.
+    Returns: {"pregrasp_qpos", "grasp_qpos", "squeeze_qpos"}: (K, 27) each.
+    """
+    palm_pose, joints = np.asarray(palm_pose, dtype=float), hand.couple(np.asarray(joints, dtype=float))
+    in_object = np.linalg.inv(object_pose) @ palm_pose
+    init = hand.init_joints(types)
+    final = np.stack([t.final for t in hand.grasp_types.values()])[np.asarray(types, dtype=int)]
+    lo, hi = hand.joint_limits[:, 0], hand.joint_limits[:, 1]
+    squeeze = hand.couple(np.clip(joints + HOLD_SQUEEZE * np.sign(final - init), lo, hi))
+    return {"pregrasp_qpos": qpos(pregrasp_pose(in_object, APPROACH_DISTANCE), init),
+            "grasp_qpos": qpos(in_object, joints), "squeeze_qpos": qpos(in_object, squeeze)}
+
+
+def export_attempts(path: str | Path, hand: Hand, attempts: list) -> Path:
+    """Write the triples of evaluation attempts (``hgc.eval.protocol.Attempt``) to ``path`` (.npz).
+
+    Also stored: object_id, view_id, type, success, outcome per grasp, and the joint names.
+    """
+    path = Path(path)
+    k = len(attempts)
+    poses = np.stack([a.palm_pose for a in attempts]) if k else np.zeros((0, 4, 4))
+    joints = np.stack([a.joints for a in attempts]) if k else np.zeros((0, len(hand.joint_names)))
+    types = np.array([a.type for a in attempts], dtype=np.int64)
+    obj = np.stack([a.object_pose for a in attempts]) if k else np.zeros((0, 4, 4))
+    triples = grasp_triples(hand, poses, joints, types, obj) if k else {
+        n: np.zeros((0, 7 + len(hand.joint_names))) for n in ("pregrasp_qpos", "grasp_qpos", "squeeze_qpos")}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".partial.npz")
+    np.savez_compressed(tmp, **triples, object_pose=obj, type=types,
+                        object_id=np.array([a.object_id for a in attempts], dtype=str),
+                        view_id=np.array([a.view_id for a in attempts], dtype=str),
+                        success=np.array([a.success for a in attempts], dtype=bool),
+                        outcome=np.array([a.outcome for a in attempts], dtype=str),
+                        joint_names=np.array(hand.joint_names, dtype=str))
+    tmp.replace(path)
+    return path
