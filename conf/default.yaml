@@ -91,6 +91,7 @@ evaluate:
   pregrasp_clearance: 0.002
   min_score: 0.02          # HGC-Net decoding in the evaluation: candidates on every object for the top 2
   max_candidates: 10000
+  joint_head: true         # false: ignore the predicted joints, close toward the final preset (ablation)
   graspit_proposals: 360   # per scene (paper: 360)
   clearing_scenes: 2       # per (layout, object count)
   clearing_counts: [4, 8, 12]

@@ -309,6 +309,9 @@ class EvaluateConfig:
     # test scenes 3-4: CR 10.9% -> 20.3% at the same SR (0.20 -> 0.21) with 0.02 / 10000.
     min_score: float = 0.02
     max_candidates: int = 10000
+    # False: HGC-Net's predicted joints are ignored and the hand closes toward the type's
+    # final preset (Table I's variant without the joint head, applied at evaluation time).
+    joint_head: bool = True
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     clearing_scenes: int = 2  # scenes per (layout, object count) setting of the clearing mode
     clearing_counts: tuple[int, ...] = (4, 8, 12)  # objects per clearing scene (the paper's real-robot rows)

@@ -5,6 +5,8 @@ Each is a function view -> :class:`hgc.grasps.grasp_set.GraspSet`, ranked best f
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from hgc.grasps.cloud_check import pregrasp_free
@@ -17,16 +19,22 @@ RANDOM_DEPTH = 0.03  # m, closing point beyond the chosen point (the labels' med
 RANDOM_PER_OBJECT = 8  # random proposals drawn per visible object
 
 
-def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0):
+def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True):
     """HGC-Net on the view's cloud (``GraspPredictor.predict``).
 
     Args:
         hand: given, grasps whose open hand at the pre-grasp pose holds cloud points are
             dropped (``hgc.grasps.cloud_check.pregrasp_free``, ``evaluate.pregrasp_check``).
         clearance: m around the hand's geoms for that check.
+        joint_head: False = the network's joints are ignored and the hand closes toward the
+            type's final preset (what a model without a joint head decodes to).
     """
+    final = predictor.codec.joint_final
+
     def propose(view) -> GraspSet:
         grasps = predictor.predict(view.points)
+        if not joint_head:
+            grasps = dataclasses.replace(grasps, joints=final[grasps.types].copy())
         if hand is None:
             return grasps
         return grasps.select(np.flatnonzero(pregrasp_free(hand, grasps, view.points, clearance)))

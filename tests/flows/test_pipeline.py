@@ -59,20 +59,51 @@ def check_training_run(uri: str, out: str) -> None:
 
 
 def check_evaluation(repo_root, root, uri: str) -> None:
-    """flows.evaluate runs the trained model and the oracle on the smoke test scene and
-    writes the contract's JSON; the oracle's labels lift (they were kept because they did)."""
+    """flows.evaluate runs the trained model, the planner and the oracle on the smoke test
+    scene (the oracle also in the paper's placed mode) and on new scenes of a folder of
+    meshes; it writes the contract's JSON, the grasp triples and one MLflow run each; the
+    oracle's labels lift (they were kept because they did)."""
     import json
 
-    for method, extra in (("hgc", ["--checkpoint", str(root / "models" / "hgc-net.pt")]), ("oracle", [])):
-        out = root / f"eval-{method}.json"
-        r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--method", method, "--data-dir", str(root),
-                            "--tracking-uri", uri, "--out", str(out), *extra], cwd=repo_root, env=dict(os.environ),
-                           capture_output=True, text=True, timeout=600)
+    import numpy as np
+    import trimesh
+    from mlflow.tracking import MlflowClient
+
+    meshes = root / "user-meshes"
+    meshes.mkdir()
+    cup = trimesh.creation.cylinder(radius=35.0, height=90.0, sections=24)  # millimetres, open at the top
+    cup.update_faces(cup.face_normals[:, 2] < 0.9)
+    cup.export(meshes / "cup.stl")
+    trimesh.creation.box((0.05, 0.07, 0.04)).export(meshes / "box.obj")
+    runs = (("hgc", ["--checkpoint", str(root / "models" / "hgc-net.pt")]), ("graspit", []), ("oracle", []),
+            ("oracle", ["--mode", "placed"]), ("hgc", ["--objects-dir", str(meshes), "--scenes", "1"]))
+    for n, (method, extra) in enumerate(runs):
+        out = root / f"eval-{n}-{method}.json"
+        r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--method", method,
+                            "--data-dir", str(root), "--tracking-uri", uri, "--out", str(out), *extra],
+                           cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr[-3000:]
         res = json.loads(out.read_text())
         for key in ("method", "success_rate", "completion_rate", "interpenetration_cm3", "time_per_view_s",
-                    "attempts", "objects", "scenes"):
+                    "attempts", "objects", "scenes", "max_penetration_mm", "epsilon", "per_type"):
             assert key in res, key
         assert res["method"] == method and res["scenes"] == 1 and 0 <= res["success_rate"] <= 1
-        if method == "oracle":
-            assert res["attempts"] > 0 and res["success_rate"] >= 0.9
+        triples = np.load(res["grasps_file"])
+        assert triples["grasp_qpos"].shape == (res["attempts"], 27) and len(triples["success"]) == res["attempts"]
+        if method == "oracle" and not extra:
+            assert res["attempts"] > 0 and res["success_rate"] >= 0.9 and res["max_penetration_mm"] < 2.0
+        if method == "oracle" and extra:  # placed at the stored stall poses, no approach: most still lift
+            assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] >= 0.5
+        if "--objects-dir" in extra:
+            assert res["objects"] >= 2 and "benchmarks" in res["scene_root"]
+    out = root / "eval-clearing.json"
+    r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--clearing",
+                        "--data-dir", str(root), "--tracking-uri", uri, "--out", str(out)],
+                       cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = json.loads(out.read_text())["rows"]
+    assert [(row["layout"], row["objects_per_scene"]) for row in rows] == [("structured", 2), ("dense", 2)]
+    assert all(0 <= row["clearing_rate"] <= 1 and 1 <= row["attempts"] <= 3 for row in rows)  # cap ceil(1.5 * 2)
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.get_experiment_by_name("hgc-evaluate")
+    assert len(client.search_runs([exp.experiment_id])) == len(runs) + 1
