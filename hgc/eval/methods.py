@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from hgc.grasps.cloud_check import pregrasp_free
 from hgc.grasps.encoding import GraspCodec, rotation_from_angles
@@ -19,12 +20,40 @@ RANDOM_DEPTH = 0.03  # m, closing point beyond the chosen point (the labels' med
 RANDOM_PER_OBJECT = 8  # random proposals drawn per visible object
 
 
-def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True):
+def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_index: np.ndarray,
+                       per_object: int, clearance: float) -> GraspSet:
+    """``grasps`` without those that fail the pre-grasp check (``pregrasp_free``), checked lazily.
+
+    Grasps are checked in rank order, object by object, only until ``per_object`` of an
+    object passed: the ones after that are never executed (``hgc.eval.protocol``
+    executes the best ``per_object`` per object), so they are kept unchecked. What the
+    protocol then executes is the same as after checking every grasp, at a fraction of
+    the time (measured: 461 grasps of a test view take 2.9 s to check all).
+
+    Args: points: (N, 3) the cloud. object_index: (N,) int (-1 = table: never executed, not checked).
+    """
+    tree = cKDTree(points)
+    owner = np.asarray(object_index)[grasps.point_indices]
+    keep = np.ones(len(grasps), dtype=bool)
+    passed: dict[int, int] = {}
+    for k, o in enumerate(owner.tolist()):
+        if o < 0 or passed.get(o, 0) >= per_object:
+            continue
+        if pregrasp_free(hand, grasps.select(np.array([k])), points, clearance, tree=tree)[0]:
+            passed[o] = passed.get(o, 0) + 1
+        else:
+            keep[k] = False
+    return grasps.select(np.flatnonzero(keep))
+
+
+def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True,
+               per_object: int = 2):
     """HGC-Net on the view's cloud (``GraspPredictor.predict``).
 
     Args:
         hand: given, grasps whose open hand at the pre-grasp pose holds cloud points are
-            dropped (``hgc.grasps.cloud_check.pregrasp_free``, ``evaluate.pregrasp_check``).
+            dropped (``hgc.grasps.cloud_check.pregrasp_free``, ``evaluate.pregrasp_check``),
+            checked lazily up to ``per_object`` passing grasps per object (:func:`checked_per_object`).
         clearance: m around the hand's geoms for that check.
         joint_head: False = the network's joints are ignored and the hand closes toward the
             type's final preset (what a model without a joint head decodes to).
@@ -37,7 +66,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
             grasps = dataclasses.replace(grasps, joints=final[grasps.types].copy())
         if hand is None:
             return grasps
-        return grasps.select(np.flatnonzero(pregrasp_free(hand, grasps, view.points, clearance)))
+        return checked_per_object(hand, grasps, view.points.astype(float), view.object_index, per_object, clearance)
     return propose
 
 

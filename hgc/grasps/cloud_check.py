@@ -15,10 +15,8 @@ from scipy.spatial import cKDTree
 
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
-from hgc.hand.occupancy import points_in_hand
+from hgc.hand.occupancy import hand_bounds, points_in_hand
 from hgc.sim.execution import APPROACH_DISTANCE, pregrasp_pose
-
-HAND_REACH = 0.25  # m, bounds every point of the open hand from the palm origin (fingertips ~0.2 m)
 
 
 def pregrasp_free(hand: Hand, grasps: GraspSet, points: np.ndarray, clearance: float = 0.0,
@@ -38,7 +36,8 @@ def pregrasp_free(hand: Hand, grasps: GraspSet, points: np.ndarray, clearance: f
     tree = tree if tree is not None else cKDTree(points)
     start = pregrasp_pose(grasps.palm_poses(), distance)
     geoms = hand.geom_poses(start, hand.init_joints(grasps.types))
-    near = tree.query_ball_point(start[:, :3, 3], HAND_REACH + clearance)
+    centre, radius = hand_bounds(hand.description, geoms, clearance)
+    near = tree.query_ball_point(centre, radius)
     for i in range(k):
         if near[i]:
             free[i] = not points_in_hand(hand.description, geoms[i], points[near[i]], clearance).any()

@@ -35,25 +35,27 @@ def points_in_hand(desc: HandDescription, geom_poses: np.ndarray, points: np.nda
     """
     capsule, size = _geom_arrays(desc)
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    inside = np.zeros(len(pts), dtype=bool)
     if len(pts) == 0:
-        return inside
+        return np.zeros(0, dtype=bool)
     R, t = geom_poses[:, :3, :3], geom_poses[:, :3, 3]
-    # Cull by each geom's bounding sphere first: a hand configuration spans ~20 cm, a cloud ~1 m.
+    # All geoms at once, (G, P): in each geom's frame, the excess over its extent.
+    local = (pts[None] - t[:, None]) @ R  # world -> geom frame, (G, P, 3)
+    z = np.clip(local[..., 2], -size[:, 1:2], size[:, 1:2])
+    in_capsule = local[..., 0] ** 2 + local[..., 1] ** 2 + (local[..., 2] - z) ** 2 <= (size[:, :1] + inflate) ** 2
+    in_box = np.all(np.abs(local) <= size[:, None] + inflate, axis=2)
+    return np.where(capsule[:, None], in_capsule, in_box).any(axis=0)
+
+
+def hand_bounds(desc: HandDescription, geom_poses: np.ndarray, inflate: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding spheres of hand configurations: no point farther than ``radius`` from ``centre`` is inside.
+
+    Args: geom_poses: (B, G, 4, 4) float. Returns: centre (B, 3), radius (B,) float m.
+    """
+    capsule, size = _geom_arrays(desc)
     reach = np.where(capsule, size[:, 0] + size[:, 1], np.linalg.norm(size, axis=1)) + inflate
-    for g in range(len(size)):
-        near = np.flatnonzero(np.sum((pts - t[g]) ** 2, axis=1) <= reach[g] ** 2)
-        if len(near) == 0:
-            continue
-        local = (pts[near] - t[g]) @ R[g]  # world -> geom frame
-        if capsule[g]:
-            r, half = size[g, 0], size[g, 1]
-            z = np.clip(local[:, 2], -half, half)
-            hit = local[:, 0] ** 2 + local[:, 1] ** 2 + (local[:, 2] - z) ** 2 <= (r + inflate) ** 2
-        else:
-            hit = np.all(np.abs(local) <= size[g] + inflate, axis=1)
-        inside[near[hit]] = True
-    return inside
+    t = geom_poses[..., :3, 3]
+    centre = t.mean(axis=1)
+    return centre, np.max(np.linalg.norm(t - centre[:, None], axis=2) + reach, axis=1)
 
 
 def points_in_hand_reference(desc: HandDescription, geom_poses: np.ndarray, points: np.ndarray,

@@ -9,7 +9,7 @@ import trimesh
 from hgc.eval.export import grasp_triples
 from hgc.eval.grasp_metrics import VOXEL_PITCH, interpenetration_cm3, object_voxels
 from hgc.eval.protocol import Attempt, summarize
-from hgc.geometry import make_pose, quat_to_matrix
+from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
 from hgc.grasps.cloud_check import pregrasp_free
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import load_hand
@@ -113,3 +113,25 @@ def test_stall_figures_read_mujoco_contacts():
     f = stall_figures(m, d, hand_body, m.body("obj").id, rec)
     assert np.isclose(f["penetration_mm"], 0.5, atol=0.05)  # plates at 29.5 mm from the centre, faces at 30 mm
     assert f["contacts"] >= 2 and f["epsilon"] > 0
+
+
+def test_lazy_check_executes_what_the_full_check_would():
+    from hgc.eval.methods import checked_per_object
+    from hgc.eval.protocol import pick_per_object
+    from hgc.geometry import random_rotation
+
+    hand = load_hand()
+    rng = np.random.default_rng(3)
+    cloud = np.concatenate([rng.uniform([-0.1, -0.1, 0.0], [0.1, 0.1, 0.08], (800, 3)),
+                            rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.0], (400, 3))])
+    object_index = np.where(cloud[:, 2] > 0, (cloud[:, 0] > 0).astype(int), -1)
+    k = 60
+    R = np.stack([random_rotation(rng) for _ in range(k)])
+    pick = rng.choice(len(cloud), k)
+    g = GraspSet(cloud[pick] - 0.12 * R[:, :, 2], matrix_to_quat(R), np.zeros((k, 20)),
+                 rng.integers(0, 5, k), np.sort(rng.uniform(size=k))[::-1], pick)
+    full = g.select(np.flatnonzero(pregrasp_free(hand, g, cloud, 0.002)))
+    lazy = checked_per_object(hand, g, cloud, object_index, 2, 0.002)
+    assert 0 < len(full) < k  # the check matters here
+    a, b = pick_per_object(full, object_index), pick_per_object(lazy, object_index)
+    assert [full.point_indices[i] for _, i in a] == [lazy.point_indices[i] for _, i in b]
