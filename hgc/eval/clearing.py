@@ -44,12 +44,14 @@ from hgc.hand import Hand
 from hgc.labels.views import render_views, settle_objects
 from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
-from hgc.sim.drop import TIMESTEP, SettledScene, _Drop, scene_mjcf, settle
+from hgc.sim.drop import TIMESTEP, DropRun, SettledScene, SettleError, scene_mjcf, settle
 from hgc.sim.scene_grasp import SceneGraspWorld
 
 ATTEMPTS_PER_OBJECT = 1.5  # attempt cap = ceil(1.5 n) (paper: 6 / 12 / 18 for 4 / 8 / 12 objects)
 RESETTLE_TIME = 2.0  # s simulated, at most, for the remaining objects to rest again after an attempt
 OFF_TABLE_Z = 0.0  # m: an object whose centre of mass is below the table top has fallen off
+SPREAD_GROWTH = 1.25  # the layout's square grows by this when a clearing table's objects do not fit it
+SPREAD_RETRIES = 2
 NO_GRASP = "no_grasp"  # outcome of an attempt without any proposal on a visible object
 
 
@@ -125,7 +127,7 @@ def resettle(records: Sequence, poses: np.ndarray, cfg: Config) -> tuple[np.ndar
         keep = np.flatnonzero(on)
         recs = [records[i] for i in keep]
         model = mujoco.MjModel.from_xml_string(scene_mjcf(recs, poses[keep], cfg.scenes.table_half_extent))
-        sim = _Drop(model, len(recs), budget)
+        sim = DropRun(model, len(recs), budget)
         mujoco.mj_forward(model, sim.data)
         sim.run(cfg.scenes.settle_speed)
         budget -= sim.steps
@@ -238,6 +240,30 @@ def clearing_rate(results: Sequence[ClearingResult]) -> dict:
     }
 
 
+def settle_spread(library: ObjectLibrary, pool: Sequence[str], count: int, cfg: Config, rng,
+                  log: Callable[[str], None] | None = None) -> tuple[Config, tuple]:
+    """``settle_objects`` with repeats; where the objects do not fit the layout's square
+    (``scenes.spread_extent`` / ``pile_extent``), the square and the views' crop grow by
+    ``SPREAD_GROWTH`` and the drop is tried again, ``SPREAD_RETRIES`` times at most.
+
+    Returns: (the config the scene settled with, (ids, records, settled)).
+    Raises: SettleError from the last try.
+    """
+    for attempt in range(SPREAD_RETRIES + 1):
+        try:
+            return cfg, settle_objects(library, pool, count, cfg.scenes, rng, repeat=True)
+        except SettleError:
+            if attempt == SPREAD_RETRIES:
+                raise
+            sc = cfg.scenes
+            cfg = dataclasses.replace(cfg, scenes=dataclasses.replace(
+                sc, spread_extent=sc.spread_extent * SPREAD_GROWTH, pile_extent=sc.pile_extent * SPREAD_GROWTH,
+                crop_extent=min(2 * sc.table_half_extent, sc.crop_extent * SPREAD_GROWTH)))
+            if log:
+                log(f"{count} objects ({sc.layout}) did not settle; square grown to "
+                    f"{cfg.scenes.spread_extent if sc.layout == 'structured' else cfg.scenes.pile_extent:.2f} m")
+
+
 def run_clearing(cfg: Config, data_dir: str | Path, propose: Callable, seed: int,
                  layouts: Sequence[str] = ("structured", "dense"), counts: Sequence[int] = (4, 8, 12),
                  scenes_per_setting: int = 5, log: Callable[[str], None] | None = print) -> dict:
@@ -264,8 +290,8 @@ def run_clearing(cfg: Config, data_dir: str | Path, propose: Callable, seed: int
             for k in range(scenes_per_setting):
                 rng = make_rng(seed, "clearing", layout, count, k)
                 scene_id = f"clearing-{layout}-{count}-{k:03d}"
-                ids, _, settled = settle_objects(library, pool, count, c.scenes, rng, repeat=True)
-                res = clear_scene(hand, library, ids, c, propose, rng, layout, scene_id, settled=settled)
+                c_k, (ids, _, settled) = settle_spread(library, pool, count, c, rng, log)
+                res = clear_scene(hand, library, ids, c_k, propose, rng, layout, scene_id, settled=settled)
                 results.append(res)
                 if log:
                     log(f"{scene_id}: {res.cleared}/{res.objects} cleared in {len(res.attempts)} attempts "

@@ -231,7 +231,7 @@ def _walls_xml(centre: np.ndarray, half: float, height: float) -> str:
     return "\n".join(out)
 
 
-class _Drop:
+class DropRun:
     """One model being simulated to rest, with a step budget shared by all its phases."""
 
     def __init__(self, model: mujoco.MjModel, m: int, max_steps: int):
@@ -291,7 +291,7 @@ def _drop_dense(records: Sequence, cfg: ScenesConfig, rng: np.random.Generator, 
     top = float(np.max(start[:, 2, 3] + radii)) + WALL_HEADROOM
     walls = _walls_xml(centre, bin_half_extent(radii, cfg), top)
     model = mujoco.MjModel.from_xml_string(scene_mjcf(records, start, cfg.table_half_extent, extra_worldbody=walls))
-    sim = _Drop(model, len(records), max_steps)
+    sim = DropRun(model, len(records), max_steps)
     undamped = model.dof_damping.copy()
     for b in sim.bodies:
         d0 = model.jnt_dofadr[model.body_jntadr[b]]
@@ -357,13 +357,13 @@ def _drop_structured(records: Sequence, cfg: ScenesConfig, rng: np.random.Genera
     model = mujoco.MjModel.from_xml_string(scene_mjcf(records, start, cfg.table_half_extent))
     objects = np.isin(model.geom_bodyid, [model.body(f"obj{i}").id for i in range(m)])
     model.geom_contype[objects] = 0  # objects touch the table (its contype meets their conaffinity), not each other
-    alone = _Drop(model, m, max_steps)
+    alone = DropRun(model, m, max_steps)
     if not alone.run(cfg.settle_speed):
         return None
     poses = pack_footprints(records, alone.poses(), cfg, rng, centre)
     if poses is None:
         return None
-    check = _Drop(mujoco.MjModel.from_xml_string(scene_mjcf(records, poses, cfg.table_half_extent)), m,
+    check = DropRun(mujoco.MjModel.from_xml_string(scene_mjcf(records, poses, cfg.table_half_extent)), m,
                   max_steps - alone.steps)
     if not check.run(cfg.settle_speed) or check.objects_touch():
         return None
