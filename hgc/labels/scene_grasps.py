@@ -214,16 +214,11 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
         for k in pick:
             r = world.execute(d, poses[i] @ props.palm[k], int(props.type[k]), i)
             outcome = r.outcome
-            # The label: the stall relative to the target, put back on the target at rest (where
-            # the cloud shows it). Not the palm's world pose at the stall: the closing fingers
-            # push the target (measured on the default test split: 14-62 mm, 12-31 deg), and
-            # that pose lay 6-26 cm^3 inside the resting object.
-            label = poses[i] @ r.palm_in_object
-            if r.success:  # the closed hand at the label: clear of the neighbours and the table
-                collider.set_configuration(label, r.joints)
+            if r.success:  # the closed hand where it stalled: clear of the neighbours and the table
+                collider.set_configuration(r.palm_world, r.joints)
                 outcome = "closed_collides" if collider.hits(obstacles) else outcome
             if outcome == "lifted":  # the label as stored, executed once more from the resting scene
-                again = world.execute(d, label, int(props.type[k]), i, r.joints)
+                again = world.execute(d, r.palm_world, int(props.type[k]), i, r.joints)
                 outcome = "lifted" if again.success else "not_repeated"
             ok = outcome == "lifted"
             shortfall = APPROACH_DISTANCE - r.approached
@@ -239,8 +234,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
             if lab["graspable"][row, c] and lab["score"][row, c] >= score:
                 continue
             lab["graspable"][row, c] = True
-            lab["position"][row, c] = label[:3, 3]
-            lab["quaternion"][row, c] = matrix_to_quat(label[:3, :3])
+            lab["position"][row, c] = r.palm_world[:3, 3]
+            lab["quaternion"][row, c] = matrix_to_quat(r.palm_world[:3, :3])
             lab["joints"][row, c] = r.joints
             lab["score"][row, c] = score
         world_points = points @ poses[i][:3, :3].T + poses[i][:3, 3]

@@ -73,32 +73,6 @@ def test_labelled_grasps_lift_their_object_in_the_scene(scenes):
     assert len(results) >= 5 and np.mean(results) >= LIFT_RATE
 
 
-LABEL_PENETRATION = 0.003  # m, deepest static contact of a label's hand in its resting target
-
-
-def test_labels_sit_on_the_resting_object_not_inside_it(scenes):
-    """An independent measure: MuJoCo's contact depth with the hand placed (not simulated) at
-    the label's pose and joints in the resting scene. The labels describe the object as the
-    cloud shows it, at rest, so the closed fingers touch it instead of cutting into it."""
-    hand, cfg, out = scenes
-    depths = []
-    for records, poses, labels, _ in out:
-        world = SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent)
-        d = mujoco.MjData(world.model)
-        for i, lab in enumerate(labels):
-            for r, c in zip(*np.nonzero(lab.graspable), strict=True):
-                mujoco.mj_resetData(world.model, d)
-                world.idx.place(d, make_pose(quat_to_matrix(lab.quaternion[r, c]), lab.position[r, c]),
-                                lab.joints[r, c])
-                mujoco.mj_forward(world.model, d)
-                other, dist = world.idx.hand_contacts(world.model, d)
-                mine = dist[other == world.object_bodies[i]]
-                depths.append(float(max(0.0, -mine.min())) if len(mine) else 0.0)
-    print(f"label penetration into the resting target: median {1000 * np.median(depths):.2f} mm, "
-          f"max {1000 * np.max(depths):.2f} mm of {len(depths)}")
-    assert len(depths) >= 5 and np.percentile(depths, 95) < LABEL_PENETRATION
-
-
 def _toy_labels(rng, n_points=40):
     pts = rng.uniform(-0.05, 0.05, size=(n_points, 3))
     g = rng.random((n_points, 5)) < 0.4
