@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
-from hgc.hand.occupancy import hand_bounds, points_in_hand
+from hgc.hand.occupancy import points_in_hand_tree
 from hgc.sim.execution import APPROACH_DISTANCE, pregrasp_pose
 
 
@@ -36,9 +36,6 @@ def pregrasp_free(hand: Hand, grasps: GraspSet, points: np.ndarray, clearance: f
     tree = tree if tree is not None else cKDTree(points)
     start = pregrasp_pose(grasps.palm_poses(), distance)
     geoms = hand.geom_poses(start, hand.init_joints(grasps.types))
-    centre, radius = hand_bounds(hand.description, geoms, clearance)
-    near = tree.query_ball_point(centre, radius)
     for i in range(k):
-        if near[i]:
-            free[i] = not points_in_hand(hand.description, geoms[i], points[near[i]], clearance).any()
+        free[i] = len(points_in_hand_tree(hand.description, geoms[i], points, tree, clearance)) == 0
     return free

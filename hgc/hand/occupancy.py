@@ -46,16 +46,28 @@ def points_in_hand(desc: HandDescription, geom_poses: np.ndarray, points: np.nda
     return np.where(capsule[:, None], in_capsule, in_box).any(axis=0)
 
 
-def hand_bounds(desc: HandDescription, geom_poses: np.ndarray, inflate: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding spheres of hand configurations: no point farther than ``radius`` from ``centre`` is inside.
+def points_in_hand_tree(desc: HandDescription, geom_poses: np.ndarray, points: np.ndarray, tree,
+                        inflate: float = 0.0) -> np.ndarray:
+    """:func:`points_in_hand` through a KD-tree of ``points``: only the points within each geom's
+    bounding sphere are tested (a hand covers a few percent of a scene's cloud).
 
-    Args: geom_poses: (B, G, 4, 4) float. Returns: centre (B, 3), radius (B,) float m.
+    Args: tree: ``scipy.spatial.cKDTree(points)``. Returns: (K,) int, indices of the points inside.
     """
     capsule, size = _geom_arrays(desc)
     reach = np.where(capsule, size[:, 0] + size[:, 1], np.linalg.norm(size, axis=1)) + inflate
-    t = geom_poses[..., :3, 3]
-    centre = t.mean(axis=1)
-    return centre, np.max(np.linalg.norm(t - centre[:, None], axis=2) + reach, axis=1)
+    t = geom_poses[:, :3, 3]
+    near = tree.query_ball_point(t, reach)
+    counts = np.array([len(n) for n in near])
+    if counts.sum() == 0:
+        return np.zeros(0, dtype=int)
+    g = np.repeat(np.arange(len(size)), counts)
+    idx = np.concatenate([np.asarray(n, dtype=int) for n in near])
+    local = np.einsum("nk,nkj->nj", np.asarray(points)[idx] - t[g], geom_poses[g, :3, :3])  # world -> geom frame
+    sz = size[g]
+    z = np.clip(local[:, 2], -sz[:, 1], sz[:, 1])
+    in_capsule = local[:, 0] ** 2 + local[:, 1] ** 2 + (local[:, 2] - z) ** 2 <= (sz[:, 0] + inflate) ** 2
+    in_box = np.all(np.abs(local) <= sz + inflate, axis=1)
+    return np.unique(idx[np.where(capsule[g], in_capsule, in_box)])
 
 
 def points_in_hand_reference(desc: HandDescription, geom_poses: np.ndarray, points: np.ndarray,

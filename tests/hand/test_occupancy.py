@@ -2,10 +2,11 @@
 
 import fcl
 import numpy as np
+from scipy.spatial import cKDTree
 
 from hgc.geometry import make_pose, random_rotation
 from hgc.hand import load_hand
-from hgc.hand.occupancy import points_in_hand, points_in_hand_reference
+from hgc.hand.occupancy import points_in_hand, points_in_hand_reference, points_in_hand_tree
 
 
 def test_fast_matches_reference_at_random_configurations():
@@ -20,6 +21,8 @@ def test_fast_matches_reference_at_random_configurations():
         for inflate in (0.0, 0.004):
             fast = points_in_hand(hand.description, geoms, pts, inflate)
             assert np.array_equal(fast, points_in_hand_reference(hand.description, geoms, pts, inflate))
+            tree_idx = points_in_hand_tree(hand.description, geoms, pts, cKDTree(pts), inflate)
+            assert np.array_equal(tree_idx, np.flatnonzero(fast))
         assert 0 < fast.sum() < len(pts)  # the cloud straddles the hand
 
 
