@@ -23,6 +23,18 @@ def _geom_arrays(desc: HandDescription) -> tuple[np.ndarray, np.ndarray]:
     return capsule, size
 
 
+def _inside(local: np.ndarray, capsule: np.ndarray, size: np.ndarray, inflate: float) -> np.ndarray:
+    """Points in their geom's frame inside that geom (grown by ``inflate``).
+
+    Args (broadcastable): local (..., 3) m. capsule (...) bool. size (..., 3) as ``_geom_arrays``.
+    Returns: (...) bool.
+    """
+    z = np.clip(local[..., 2], -size[..., 1], size[..., 1])
+    in_capsule = local[..., 0] ** 2 + local[..., 1] ** 2 + (local[..., 2] - z) ** 2 <= (size[..., 0] + inflate) ** 2
+    in_box = np.all(np.abs(local) <= size + inflate, axis=-1)
+    return np.where(capsule, in_capsule, in_box)
+
+
 def points_in_hand(desc: HandDescription, geom_poses: np.ndarray, points: np.ndarray,
                    inflate: float = 0.0) -> np.ndarray:
     """Which points lie inside (or within ``inflate`` of) any geom of one hand configuration.
@@ -38,12 +50,8 @@ def points_in_hand(desc: HandDescription, geom_poses: np.ndarray, points: np.nda
     if len(pts) == 0:
         return np.zeros(0, dtype=bool)
     R, t = geom_poses[:, :3, :3], geom_poses[:, :3, 3]
-    # All geoms at once, (G, P): in each geom's frame, the excess over its extent.
-    local = (pts[None] - t[:, None]) @ R  # world -> geom frame, (G, P, 3)
-    z = np.clip(local[..., 2], -size[:, 1:2], size[:, 1:2])
-    in_capsule = local[..., 0] ** 2 + local[..., 1] ** 2 + (local[..., 2] - z) ** 2 <= (size[:, :1] + inflate) ** 2
-    in_box = np.all(np.abs(local) <= size[:, None] + inflate, axis=2)
-    return np.where(capsule[:, None], in_capsule, in_box).any(axis=0)
+    local = (pts[None] - t[:, None]) @ R  # all geoms at once: world -> geom frame, (G, P, 3)
+    return _inside(local, capsule[:, None], size[:, None], inflate).any(axis=0)
 
 
 def points_in_hand_tree(desc: HandDescription, geom_poses: np.ndarray, points: np.ndarray, tree,
@@ -63,11 +71,7 @@ def points_in_hand_tree(desc: HandDescription, geom_poses: np.ndarray, points: n
     g = np.repeat(np.arange(len(size)), counts)
     idx = np.concatenate([np.asarray(n, dtype=int) for n in near])
     local = np.einsum("nk,nkj->nj", np.asarray(points)[idx] - t[g], geom_poses[g, :3, :3])  # world -> geom frame
-    sz = size[g]
-    z = np.clip(local[:, 2], -sz[:, 1], sz[:, 1])
-    in_capsule = local[:, 0] ** 2 + local[:, 1] ** 2 + (local[:, 2] - z) ** 2 <= (sz[:, 0] + inflate) ** 2
-    in_box = np.all(np.abs(local) <= sz + inflate, axis=1)
-    return np.unique(idx[np.where(capsule[g], in_capsule, in_box)])
+    return np.unique(idx[_inside(local, capsule[g], size[g], inflate)])
 
 
 def points_in_hand_reference(desc: HandDescription, geom_poses: np.ndarray, points: np.ndarray,
