@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hgc.eval.protocol import pick_per_object
 from hgc.grasps.cloud_check import pregrasp_free
 from hgc.grasps.encoding import GraspCodec, rotation_from_angles
 from hgc.grasps.grasp_set import GraspSet
@@ -25,24 +26,21 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
     """``grasps`` without those that fail the pre-grasp check (``pregrasp_free``), checked lazily.
 
     Grasps are checked in rank order, object by object, only until ``per_object`` of an
-    object passed: the ones after that are never executed (``hgc.eval.protocol``
-    executes the best ``per_object`` per object), so they are kept unchecked. What the
-    protocol then executes is the same as after checking every grasp, at a fraction of
-    the time (measured: 461 grasps of a test view take 2.9 s to check all).
+    object passed (``pick_per_object``'s ``accept``): the ones after that are never executed
+    (``hgc.eval.protocol`` executes the best ``per_object`` per object), so they are kept
+    unchecked. What the protocol then executes is the same as after checking every grasp,
+    at a fraction of the time.
 
     Args: points: (N, 3) the cloud. object_index: (N,) int (-1 = table: never executed, not checked).
     """
     tree = cKDTree(points)
-    owner = np.asarray(object_index)[grasps.point_indices]
     keep = np.ones(len(grasps), dtype=bool)
-    passed: dict[int, int] = {}
-    for k, o in enumerate(owner.tolist()):
-        if o < 0 or passed.get(o, 0) >= per_object:
-            continue
-        if pregrasp_free(hand, grasps.select(np.array([k])), points, clearance, tree=tree)[0]:
-            passed[o] = passed.get(o, 0) + 1
-        else:
-            keep[k] = False
+
+    def accept(k: int) -> bool:
+        keep[k] = pregrasp_free(hand, grasps.select(np.array([k])), points, clearance, tree=tree)[0]
+        return bool(keep[k])
+
+    pick_per_object(grasps, object_index, per_object, accept)
     return grasps.select(np.flatnonzero(keep))
 
 

@@ -56,15 +56,19 @@ class Attempt:
     object_pose: np.ndarray | None = None  # (4, 4) the target object -> world at rest
 
 
-def pick_per_object(grasps: GraspSet, object_index: np.ndarray, per_object: int = PER_OBJECT) -> list[tuple[int, int]]:
+def pick_per_object(grasps: GraspSet, object_index: np.ndarray, per_object: int = PER_OBJECT,
+                    accept: Callable[[int], bool] | None = None) -> list[tuple[int, int]]:
     """(object, grasp row) pairs: the best ``per_object`` grasps of each object, in rank order.
 
     Args: grasps: ranked best first. object_index: (N,) int16 of the cloud (-1 = table).
+        accept: row -> bool, asked in rank order only for rows that would be picked (an
+            object's rows after its ``per_object`` accepted ones are never asked); a refused
+            row is skipped.
     """
     owner = np.asarray(object_index)[grasps.point_indices]
     out, taken = [], {}
     for k, o in enumerate(owner.tolist()):
-        if o < 0 or taken.get(o, 0) >= per_object:
+        if o < 0 or taken.get(o, 0) >= per_object or (accept is not None and not accept(k)):
             continue
         taken[o] = taken.get(o, 0) + 1
         out.append((o, k))
