@@ -95,19 +95,19 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)}")
     attempts: list[Attempt] = []
     propose_s, pairs, scenes = [], 0, set()
-    world, world_scene = None, None  # one scene's world at a time (a scene's views are stored together)
+    world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)
     for n, i in enumerate(indices):
         v = store.view(int(i))
         if v.scene_id != world_scene:
             records = [library.get(oid) for oid, _ in v.objects]
             world = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]), table_half_extent)
+            d = mujoco.MjData(world.model)  # each execution starts by copying the resting state into it
             world_scene = v.scene_id
         scenes.add(v.scene_id)
         pairs += len(v.objects)
         t0 = time.perf_counter()
         grasps = propose(v)
         propose_s.append(time.perf_counter() - t0)
-        d = mujoco.MjData(world.model)
         poses = grasps.palm_poses()
         for o, k in pick_per_object(grasps, v.object_index, per_object):
             record = records[o]
