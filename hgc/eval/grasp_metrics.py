@@ -21,6 +21,8 @@ from hgc.eval.quality import epsilon_quality
 from hgc.hand import Hand
 from hgc.hand.occupancy import points_in_hand
 from hgc.sim.drop import bounding_radius
+from hgc.sim.execution import WORLD_BODY
+from hgc.sim.hand_state import hand_contact_rows
 
 VOXEL_PITCH = 0.005  # m, the paper's 5 mm voxels
 CM3_PER_M3 = 1e6
@@ -72,21 +74,15 @@ def stall_figures(model: mujoco.MjModel, d: mujoco.MjData, hand_body: np.ndarray
     Returns: {"penetration_mm": deepest hand-object contact (0 if none penetrates),
         "epsilon": force-closure quality of the hand-target contacts, "contacts": their number}.
     """
-    n = d.ncon
-    if n == 0:
-        return {"penetration_mm": 0.0, "epsilon": 0.0, "contacts": 0}
-    con = d.contact[:n]
-    body = model.geom_bodyid[con.geom]
-    h0, h1 = hand_body[body[:, 0]], hand_body[body[:, 1]]
-    other = np.where(h0, body[:, 1], body[:, 0])
-    hand_obj = (h0 != h1) & (other != 0)  # body 0 is the world: the table
-    depth = -con.dist[hand_obj]
+    rows, other, hand_first = hand_contact_rows(model, d, hand_body)
+    con = d.contact
+    depth = -con.dist[rows[other != WORLD_BODY]]  # hand into any object (the table is the world body)
     pen = float(max(0.0, depth.max())) * 1000.0 if len(depth) else 0.0
-    on_target = (h0 != h1) & (other == target)
+    on = other == target
+    mine = rows[on]
     # Contact normals point from geom 0 to geom 1; the hand pushes the object away from itself.
-    normals = con.frame[on_target, :3] * np.where(h0[on_target], 1.0, -1.0)[:, None]
-    points = con.pos[on_target]
-    friction = QUALITY_FRICTION_SCALE * float(np.mean(con.friction[on_target, 0])) if on_target.any() else 0.0
-    eps = epsilon_quality(points, normals, d.xipos[target].copy(), friction, bounding_radius(record)) \
-        if on_target.sum() >= 2 else 0.0
-    return {"penetration_mm": pen, "epsilon": float(eps), "contacts": int(on_target.sum())}
+    normals = con.frame[mine, :3] * np.where(hand_first[on], 1.0, -1.0)[:, None]
+    friction = QUALITY_FRICTION_SCALE * float(np.mean(con.friction[mine, 0])) if len(mine) else 0.0
+    eps = epsilon_quality(con.pos[mine], normals, d.xipos[target].copy(), friction, bounding_radius(record)) \
+        if len(mine) >= 2 else 0.0
+    return {"penetration_mm": pen, "epsilon": float(eps), "contacts": len(mine)}

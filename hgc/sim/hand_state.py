@@ -64,13 +64,8 @@ class HandIndex:
         Returns: other (C,) int body ids (0 = the world: the table), dist (C,) float m
         signed contact distance (negative = penetration).
         """
-        if d.ncon == 0:
-            return np.zeros(0, dtype=int), np.zeros(0)
-        b = model.geom_bodyid[d.contact.geom[: d.ncon]]
-        h0, h1 = self.hand_body[b[:, 0]], self.hand_body[b[:, 1]]
-        one = h0 != h1
-        other = np.where(h0, b[:, 1], b[:, 0])[one]
-        return other, d.contact.dist[: d.ncon][one].copy()
+        rows, other, _ = hand_contact_rows(model, d, self.hand_body)
+        return other, d.contact.dist[: d.ncon][rows].copy()
 
     def thumb_touches(self, model: mujoco.MjModel, d: mujoco.MjData, body: int) -> bool:
         """True if a thumb link is in contact with ``body``."""
@@ -84,6 +79,23 @@ class HandIndex:
         """Number of active contacts between the hand and ``body``."""
         other, _ = self.hand_contacts(model, d)
         return int(np.sum(other == body))
+
+
+def hand_contact_rows(model: mujoco.MjModel, d: mujoco.MjData,
+                      hand_body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The active contacts between the hand and anything else.
+
+    Args: hand_body: (nbody,) bool, the hand's bodies.
+    Returns: rows (C,) int into ``d.contact``, other (C,) int body ids (0 = the world: the
+        table), hand_first (C,) bool: the hand is the contact's geom 0 (its normal points
+        from the hand to the other body).
+    """
+    if d.ncon == 0:
+        return np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
+    b = model.geom_bodyid[d.contact.geom[: d.ncon]]
+    h0, h1 = hand_body[b[:, 0]], hand_body[b[:, 1]]
+    rows = np.flatnonzero(h0 != h1)
+    return rows, np.where(h0, b[:, 1], b[:, 0])[rows], h0[rows]
 
 
 def unstable(d: mujoco.MjData) -> bool:
