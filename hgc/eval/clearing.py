@@ -39,12 +39,12 @@ import numpy as np
 from hgc.config import Config
 from hgc.eval.benchmark import novel_pool, scenes_config
 from hgc.eval.protocol import pick_per_object
-from hgc.geometry import make_pose
 from hgc.hand import Hand
 from hgc.labels.views import render_views, settle_objects
 from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
 from hgc.sim.drop import TIMESTEP, DropRun, SettledScene, SettleError, scene_mjcf, settle
+from hgc.sim.execution import body_pose
 from hgc.sim.scene_grasp import SceneGraspWorld
 
 ATTEMPTS_PER_OBJECT = 1.5  # attempt cap = ceil(1.5 n) (paper: 6 / 12 / 18 for 4 / 8 / 12 objects)
@@ -104,11 +104,6 @@ class ClearingResult:
 def attempts_cap(num_objects: int) -> int:
     """``ceil(ATTEMPTS_PER_OBJECT * num_objects)``."""
     return math.ceil(ATTEMPTS_PER_OBJECT * num_objects - 1e-9)
-
-
-def body_poses(model: mujoco.MjModel, d: mujoco.MjData, bodies: np.ndarray) -> np.ndarray:
-    """(k, 4, 4) float64 body -> world poses of ``bodies`` in the state ``d``."""
-    return make_pose(d.xmat[bodies].reshape(-1, 3, 3).copy(), d.xpos[bodies].copy())
 
 
 def resettle(records: Sequence, poses: np.ndarray, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
@@ -189,7 +184,7 @@ def clear_scene(hand: Hand, library: ObjectLibrary, records_ids: Sequence[str], 
         world = SceneGraspWorld(hand, [records[i] for i in here], poses[here], sc.table_half_extent)
         d = mujoco.MjData(world.model)
         r = world.execute(d, grasps.palm_poses()[k], int(grasps.types[k]), local, grasps.joints[k])
-        after = body_poses(world.model, d, world.object_bodies)
+        after = body_pose(d, world.object_bodies)
         if r.outcome == "unstable" or not np.isfinite(after).all():  # the simulation blew up: the scene as before
             after = poses[here]
         rest = [j for j in range(len(here)) if not (r.success and j == local)]

@@ -95,9 +95,9 @@ def pregrasp_pose(palm_pose: np.ndarray, distance: float = APPROACH_DISTANCE) ->
     return out
 
 
-def body_pose(d: mujoco.MjData, body: int) -> np.ndarray:
-    """(4, 4) world pose of ``body`` in the current state."""
-    return make_pose(d.xmat[body].reshape(3, 3), d.xpos[body])
+def body_pose(d: mujoco.MjData, body: int | np.ndarray) -> np.ndarray:
+    """World pose of ``body`` in the current state: (4, 4), or (k, 4, 4) for (k,) body ids (copies)."""
+    return make_pose(d.xmat[body].reshape(*np.shape(body), 3, 3), d.xpos[body])
 
 
 def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
