@@ -45,6 +45,11 @@ def _unlabelled(n: int) -> tuple[np.ndarray, ...]:
             np.full((n, NUM_TYPES), np.nan, dtype=np.float32), np.zeros(n, dtype=bool))
 
 
+def unlabelled(n: int) -> PointLabels:
+    """Labels of ``n`` points of which none is labelled (an evaluation scene's views)."""
+    return PointLabels(*_unlabelled(n))
+
+
 def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list[ObjectLabels], radius: float,
                      table_rate: float, rng: np.random.Generator) -> PointLabels:
     """Labels for observed points.

@@ -18,7 +18,7 @@ from hgc.hand import Hand
 from hgc.io.grasps import grasp_object_ids
 from hgc.io.scene_trials import scene_trials_table, write_scene_trials
 from hgc.io.scenes import SceneView, write_scene_batch
-from hgc.labels.broadcast import PointLabels, _unlabelled, broadcast_labels
+from hgc.labels.broadcast import broadcast_labels, unlabelled
 from hgc.labels.scene_grasps import ObjectLabels, label_scene
 from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
@@ -158,7 +158,7 @@ def _render_views(records, ids, settled, cfg, rng, scene_id, labels=None, num_vi
             pts, pix = pts[pick], pix[pick]
             obj_index = geom_to_object[gid.reshape(-1)[pix]]
             if labels is None:
-                lab = PointLabels(*_unlabelled(len(pts)))
+                lab = unlabelled(len(pts))
             else:
                 lab = broadcast_labels(pts, obj_index, labels, sc.label_radius, sc.table_negative_rate, rng)
             views.append(SceneView(
