@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -214,9 +215,6 @@ def clearing_rate(results: Sequence[ClearingResult]) -> dict:
     att = [a for r in results for a in r.attempts]
     successes = sum(a.success for a in att)
     cleared = sum(r.cleared for r in results)
-    outcomes: dict[str, int] = {}
-    for a in att:
-        outcomes[a.outcome] = outcomes.get(a.outcome, 0) + 1
     propose_s = [s for r in results for s in r.propose_s]
     return {
         "scenes": len(results),
@@ -231,7 +229,7 @@ def clearing_rate(results: Sequence[ClearingResult]) -> dict:
         "scenes_cleared": sum(not r.remaining for r in results),
         "time_per_view_s": float(np.mean(propose_s)) if propose_s else 0.0,
         "seconds_per_scene": float(np.mean([r.seconds for r in results])) if results else 0.0,
-        "outcomes": dict(sorted(outcomes.items())),
+        "outcomes": dict(sorted(Counter(a.outcome for a in att).items())),
     }
 
 

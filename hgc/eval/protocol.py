@@ -22,6 +22,7 @@ squeezes and lifts), so that numbers compare with the paper's Table I.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -159,9 +160,6 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
         per_type[name] = {"attempts": len(mine),
                           "success_rate": float(np.mean([a.success for a in mine])) if mine else None,
                           **grasp_figures(mine)}
-    outcomes: dict[str, int] = {}
-    for a in att:
-        outcomes[a.outcome] = outcomes.get(a.outcome, 0) + 1
     return {
         "method": method,
         "success_rate": float(ok.mean()) if len(ok) else 0.0,
@@ -173,6 +171,6 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
         "scenes": result["scenes"],
         "views": len(result["propose_s"]),
         "per_type": per_type,
-        "outcomes": outcomes,
+        "outcomes": dict(Counter(a.outcome for a in att)),
         "mode": result.get("mode", "approach"),
     }
