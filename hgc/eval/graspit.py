@@ -57,7 +57,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import fcl
 import numpy as np
 
 from hgc.eval.graspit_model import (
@@ -82,11 +81,11 @@ from hgc.grasps.candidates import palm_rotations
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.hand.collision import make_manager
+from hgc.labels.scene_grasps import table_fcl
 from hgc.objects.collision import fcl_objects
 from hgc.records import RowRecords
 from hgc.rng import make_rng
-from hgc.sim.drop import TABLE_THICKNESS
-from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE
+from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 
 __all__ = [  # the tables and the scene model (hgc.eval.graspit_model) stay importable from here
     "AMPLITUDES", "AMP_SIGMA", "BALANCE_WEIGHT", "BOX_SPACING", "CAPSULE_RING", "COLLISION_WEIGHT", "CONTACT_DIST",
@@ -292,15 +291,13 @@ class GraspItPlanner:
         col = self._collider
         others = make_manager([table] + [x for j, ps in enumerate(parts) if j != o for x in ps])
         col.set_configuration(palm, joints)
-        if col.hits(others) or _depth(col.objects, parts[o]) > TARGET_TOLERANCE:
+        if col.hits(others) or col.penetration(parts[o]) > TARGET_TOLERANCE:
             return False
         init = self.hand.grasp_type(t).init
         col.set_configuration(palm, init)
         if col.hits(others):
             return False
-        pre = palm.copy()
-        pre[:3, 3] -= APPROACH_DISTANCE * palm[:3, 2]
-        col.set_configuration(pre, init)
+        col.set_configuration(pregrasp_pose(palm), init)
         return not col.hits(make_manager([table] + [x for ps in parts for x in ps]))
 
     def plan(self, records: list, poses: np.ndarray, table_top_z: float = 0.0) -> PlannedGrasps:
@@ -320,9 +317,7 @@ class GraspItPlanner:
         joints, pads, dist = self.close(scene, obj, types, R, pos)
         palms = make_pose(R, pos)
         parts = [fcl_objects(r, T) for r, T in zip(records, poses, strict=True)]
-        box = fcl.Box(2 * TABLE_HALF_EXTENT, 2 * TABLE_HALF_EXTENT, TABLE_THICKNESS)
-        table = fcl.CollisionObject(box, fcl.Transform(np.eye(3), np.array(
-            [0.0, 0.0, table_top_z - TABLE_THICKNESS / 2 - TABLE_TOLERANCE])))
+        table = table_fcl(TABLE_HALF_EXTENT, sink=TABLE_TOLERANCE - table_top_z)  # top at table_top_z - tolerance
         self._collider = self.hand.collider()
         keep, quality, centre = [], np.zeros(len(obj)), np.zeros((len(obj), 3))
         for k in range(len(obj)):
@@ -335,24 +330,6 @@ class GraspItPlanner:
         return PlannedGrasps(palm_poses=palms[keep], joints=joints[keep], types=types[keep].astype(np.int64),
                              object_index=obj[keep].astype(np.int64), quality=quality[keep], energy=energy[keep],
                              contact_center=centre[keep])
-
-
-def _depth(hand_objects, parts) -> float:
-    """m, deepest FCL contact between the placed hand geoms and ``parts`` (0 when apart)."""
-    manager = make_manager(parts)
-    data = fcl.CollisionData(request=fcl.CollisionRequest())
-    probe = make_manager(hand_objects)
-    probe.collide(manager, data, fcl.defaultCollisionCallback)
-    if not data.result.is_collision:
-        return 0.0
-    request = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
-    depth = 0.0
-    for h in hand_objects:
-        for p in parts:
-            result = fcl.CollisionResult()
-            if fcl.collide(h, p, request, result):
-                depth = max([depth] + [float(c.penetration_depth) for c in result.contacts])
-    return depth
 
 
 def graspit_method(hand: Hand, library, seed: int, **planner_kwargs) -> Callable:

@@ -114,13 +114,27 @@ class HandCollider:
         Same arguments as :meth:`self_collision`; depths come from FCL's contact points.
         """
         objs = self.set_configuration(palm_pose, joints)
-        request = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
-        depth = 0.0
-        for a, b in self.self_pairs:
-            result = fcl.CollisionResult()
-            if fcl.collide(objs[a], objs[b], request, result):
-                depth = max([depth] + [float(c.penetration_depth) for c in result.contacts])
-        return depth
+        return _deepest((objs[a], objs[b]) for a, b in self.self_pairs)
+
+    def penetration(self, others: list[fcl.CollisionObject]) -> float:
+        """m, the deepest overlap between the hand as last placed and ``others`` (0 when apart).
+
+        A broad-phase :meth:`hits` first; depths from FCL's contact points, geom by part.
+        """
+        if not self.hits(make_manager(others)):
+            return 0.0
+        return _deepest((h, o) for h in self.objects for o in others)
+
+
+def _deepest(pairs) -> float:
+    """m, the deepest FCL contact over (a, b) collision-object pairs (0 when none overlaps)."""
+    request = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+    depth = 0.0
+    for a, b in pairs:
+        result = fcl.CollisionResult()
+        if fcl.collide(a, b, request, result):
+            depth = max([depth] + [float(c.penetration_depth) for c in result.contacts])
+    return depth
 
 
 def make_manager(objects: list[fcl.CollisionObject]) -> fcl.DynamicAABBTreeCollisionManager:
