@@ -24,7 +24,7 @@ import numpy as np
 
 from hgc.geometry import matrix_to_quat
 from hgc.hand import Hand
-from hgc.sim.execution import APPROACH_DISTANCE, HOLD_SQUEEZE, pregrasp_pose
+from hgc.sim.execution import APPROACH_DISTANCE, HOLD_SQUEEZE, closing_direction, pregrasp_pose
 
 
 def qpos(palm_pose: np.ndarray, joints: np.ndarray) -> np.ndarray:
@@ -45,9 +45,9 @@ def grasp_triples(hand: Hand, palm_pose: np.ndarray, joints: np.ndarray, types: 
     palm_pose, joints = np.asarray(palm_pose, dtype=float), hand.couple(np.asarray(joints, dtype=float))
     in_object = np.linalg.inv(object_pose) @ palm_pose
     init = hand.init_joints(types)
-    final = np.stack([t.final for t in hand.grasp_types.values()])[np.asarray(types, dtype=int)]
+    closing = np.stack([closing_direction(g) for g in hand.grasp_types.values()])[np.asarray(types, dtype=int)]
     lo, hi = hand.joint_limits[:, 0], hand.joint_limits[:, 1]
-    squeeze = hand.couple(np.clip(joints + HOLD_SQUEEZE * np.sign(final - init), lo, hi))
+    squeeze = hand.couple(np.clip(joints + HOLD_SQUEEZE * closing, lo, hi))
     return {"pregrasp_qpos": qpos(pregrasp_pose(in_object, APPROACH_DISTANCE), init),
             "grasp_qpos": qpos(in_object, joints), "squeeze_qpos": qpos(in_object, squeeze)}
 

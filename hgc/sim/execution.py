@@ -123,9 +123,14 @@ def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarra
     return steps
 
 
+def closing_direction(grasp_type) -> np.ndarray:
+    """(20,) -1 / 0 / +1: the way each joint moves from the type's initial to its final preset."""
+    return np.sign(grasp_type.final - grasp_type.init)
+
+
 def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """(15,) actuator targets HOLD_SQUEEZE beyond ``joints`` (20,) along the type's closing direction."""
-    direction = np.sign(hand.actuator_targets(grasp_type.final - grasp_type.init))
+    direction = hand.actuator_targets(closing_direction(grasp_type))
     return np.clip(hand.actuator_targets(joints) + HOLD_SQUEEZE * direction, lo, hi)
 
 
