@@ -3,6 +3,8 @@
 run:
   seed: 0
   workers: 2
+  runner: local            # or dask: the grasps and scenes units on a Dask cluster (prefect-dask)
+  dask_address: ""         # tcp://host:8786 of a running scheduler; "" = a local cluster of run.workers
 hand:
   name: hit_dlr2
 objects:

@@ -25,7 +25,6 @@ instead (``hgc.eval.clearing``). Without ``--checkpoint`` the shipped model is u
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import tempfile
 from pathlib import Path
@@ -195,7 +194,7 @@ def main(args: StageArgs) -> None:
     x = args.extra
     cfg = args.config
     if x.mode:
-        cfg = dataclasses.replace(cfg, evaluate=dataclasses.replace(cfg.evaluate, mode=x.mode))
+        cfg = cfg.replace(evaluate=cfg.evaluate.replace(mode=x.mode))
     if x.objects_dir and not Path(x.objects_dir).is_dir():
         raise FileNotFoundError(f"--objects-dir {x.objects_dir}: not a folder of meshes (.obj/.stl/.ply)")
     if x.objects_dir is None and x.seed is None and not x.clearing:

@@ -1,23 +1,23 @@
 """Typed, self-validating stage configs, loaded from ``conf/*.yaml`` with dotted overrides.
 
 A config file is a YAML mapping with one section per stage (``run``, ``hand``, ``objects``,
-...). Every section is a frozen dataclass below; its fields are the only keys accepted.
+...). Every section is a frozen pydantic model below; its fields are the only keys accepted.
 Unknown keys, wrong types and out-of-range values fail with a :class:`ConfigError` whose
 message starts with the dotted key to change, e.g. ``objects.num_objects: must be >= 1``.
+Being pydantic models, the configs also give the Prefect deployments their typed
+parameters (a form in the UI, validation of ``prefect deployment run --param``).
 
 Overrides use the same dotted keys and YAML values: ``--set grasps.points_per_object=64``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import types
 import typing
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Self
 
 import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 __all__ = [
     "ConfigError",
@@ -28,6 +28,7 @@ __all__ = [
     "ScenesConfig",
     "ModelConfig",
     "TrainConfig",
+    "EvaluateConfig",
     "Config",
     "load_config",
     "config_from_dict",
@@ -39,31 +40,70 @@ class ConfigError(ValueError):
     """A config value that cannot be used; the message begins with the dotted key."""
 
 
+class _Frozen(BaseModel):
+    """Immutable, no unknown keys; construction errors become one :class:`ConfigError`."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    def __init__(self, **values: Any) -> None:
+        try:
+            super().__init__(**values)
+        except ValidationError as e:
+            raise _config_error(e, type(self), _SECTION_KEYS.get(type(self), "")) from None
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with ``changes`` applied, validated again (``model_copy`` would not validate)."""
+        return type(self)(**{**{k: getattr(self, k) for k in type(self).model_fields}, **changes})
+
+
+class _Section(_Frozen):
+    @model_validator(mode="before")
+    @classmethod
+    def _scalars_to_tuples(cls, values: Any) -> Any:
+        """``--set grasps.depths=0.03`` means the one-value tuple ``(0.03,)``."""
+        if isinstance(values, dict):
+            for name, f in cls.model_fields.items():
+                v = values.get(name)
+                if typing.get_origin(f.annotation) is tuple and v is not None and not isinstance(v, list | tuple):
+                    values = {**values, name: [v]}
+        return values
+
+
 def _require(ok: bool, key: str, message: str) -> None:
     if not ok:
         raise ConfigError(f"{key}: {message}")
 
 
-@dataclass(frozen=True)
-class RunConfig:
+class RunConfig(_Section):
     """Settings shared by every stage."""
 
     seed: int = 0  # root of every random choice; stage seeds are derived from it
-    workers: int = 2  # parallel workers (threads) per flow on one machine
+    workers: int = 2  # worker processes per flow on one machine (a local Dask cluster: its workers)
+    # Where the fan-out stages (grasps, scenes) run their units: "local" (worker processes
+    # of this machine) or "dask" (a Dask cluster through prefect-dask, `pip install -e .[dask]`).
+    runner: Literal["local", "dask"] = "local"
+    # The Dask scheduler for runner "dask", e.g. "tcp://10.0.0.5:8786"; "" starts a local
+    # cluster of run.workers single-threaded worker processes for the flow's duration.
+    dask_address: str = ""
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.seed >= 0, "run.seed", "must be >= 0")
         _require(self.workers >= 1, "run.workers", "must be >= 1")
+        _require(not self.dask_address or "://" in self.dask_address, "run.dask_address",
+                 f"must be a scheduler URL like tcp://host:8786 (or empty), got {self.dask_address!r}")
+        return self
 
 
-@dataclass(frozen=True)
-class HandConfig:
+class HandConfig(_Section):
     """Which hand description to load (see ``hgc.hand``)."""
 
     name: str = "hit_dlr2"
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.name == "hit_dlr2", "hand.name", f"unknown hand {self.name!r}; known: 'hit_dlr2'")
+        return self
 
 
 FAMILIES = (
@@ -84,8 +124,7 @@ FAMILIES = (
 )
 
 
-@dataclass(frozen=True)
-class ObjectsConfig:
+class ObjectsConfig(_Section):
     """The object library: procedural families plus optional imported mesh folders."""
 
     num_objects: int = 36  # procedural objects, families taken round-robin
@@ -101,7 +140,8 @@ class ObjectsConfig:
     import_units: Literal["auto", "m", "cm", "mm"] = "auto"
     import_split: Literal["train", "test", "auto"] = "auto"  # auto: test_fraction of them
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.num_objects >= 0, "objects.num_objects", "must be >= 0")
         _require(len(self.families) > 0, "objects.families", "must name at least one family")
         for fam in self.families:
@@ -113,10 +153,10 @@ class ObjectsConfig:
         _require(self.density > 0, "objects.density", "must be > 0")
         _require(1 <= self.max_convex_parts <= 64, "objects.max_convex_parts", "must be in [1, 64]")
         _require(8 <= self.max_hull_vertices <= 4096, "objects.max_hull_vertices", "must be in [8, 4096]")
+        return self
 
 
-@dataclass(frozen=True)
-class GraspsConfig:
+class GraspsConfig(_Section):
     """Single-object grasp synthesis (candidates and MuJoCo trials)."""
 
     points_per_object: int = 512  # surface points per object, evenly spaced (paper: 512)
@@ -128,7 +168,8 @@ class GraspsConfig:
     max_trials_per_object: int = 0  # simulate at most this many (seeded, even over types); 0 = all
     trials_per_chunk: int = 500  # trials per stored part (the unit lost if a run is killed)
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.points_per_object >= 1, "grasps.points_per_object", "must be >= 1")
         _require(len(self.depths) >= 1, "grasps.depths", "must hold at least one depth")
         _require(all(abs(d) <= 0.1 for d in self.depths), "grasps.depths", "each depth must be within +-0.1 m")
@@ -137,10 +178,10 @@ class GraspsConfig:
         _require(self.angles >= 1, "grasps.angles", "must be >= 1")
         _require(len(self.types) >= 1 and all(0 <= t <= 4 for t in self.types), "grasps.types",
                  "must list type indices in 0..4")
+        return self
 
 
-@dataclass(frozen=True)
-class ScenesConfig:
+class ScenesConfig(_Section):
     """Cluttered scenes: drop, depth views, point-wise labels (paper, section IV-B)."""
 
     train_scenes: int = 40  # scenes from the train split of the library
@@ -186,7 +227,8 @@ class ScenesConfig:
         """Stored batches of ``split``: its scenes cut into groups of ``scenes_per_batch``."""
         return -(-self.num_scenes(split) // self.scenes_per_batch)
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.train_scenes >= 0, "scenes.train_scenes", "must be >= 0")
         _require(self.test_scenes >= 0, "scenes.test_scenes", "must be >= 0")
         _require(self.scenes_per_batch >= 1, "scenes.scenes_per_batch", "must be >= 1")
@@ -217,10 +259,10 @@ class ScenesConfig:
         _require(0 <= self.table_negative_rate <= 1, "scenes.table_negative_rate", "must be in [0, 1]")
         _require(self.trials_per_object >= 1, "scenes.trials_per_object", "must be >= 1")
         _require(0 < self.max_approach_tilt <= 90, "scenes.max_approach_tilt", "must be in (0, 90] degrees")
+        return self
 
 
-@dataclass(frozen=True)
-class ModelConfig:
+class ModelConfig(_Section):
     """HGC-Net (paper, section V): backbone size, heads and what prediction keeps."""
 
     grouping: Literal["msg", "ssg"] = "msg"  # PointNet++ multi-scale (paper) or single-scale (public code)
@@ -236,17 +278,18 @@ class ModelConfig:
     nms_distance: float = 0.03  # m, pose-NMS position radius (paper)
     nms_angle: float = 30.0  # deg, pose-NMS orientation radius (paper)
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(0.1 <= self.width <= 4.0, "model.width", "must be in [0.1, 4]")
         _require(self.head_width >= 8, "model.head_width", "must be >= 8")
         _require(0.0 <= self.min_score < 1.0, "model.min_score", "must be in [0, 1)")
         _require(self.max_candidates >= 1, "model.max_candidates", "must be >= 1")
         _require(self.nms_distance >= 0, "model.nms_distance", "must be >= 0")
         _require(0 <= self.nms_angle <= 180, "model.nms_angle", "must be in [0, 180] degrees")
+        return self
 
 
-@dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(_Section):
     """Training HGC-Net on the stored train-split views (``hgc.train``)."""
 
     epochs: int = 20
@@ -273,7 +316,8 @@ class TrainConfig:
     threads: int = 2  # torch CPU threads
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.epochs >= 1, "train.epochs", "must be >= 1")
         _require(self.max_views >= 0, "train.max_views", "must be >= 0 (0 = all views)")
         _require(self.val_scenes >= 0, "train.val_scenes", "must be >= 0")
@@ -290,10 +334,10 @@ class TrainConfig:
         _require(self.threads >= 1, "train.threads", "must be >= 1")
         _require(self.device == "auto" or self.device == "cpu" or self.device.startswith("cuda"), "train.device",
                  "must be auto, cpu or cuda[:N]")
+        return self
 
 
-@dataclass(frozen=True)
-class EvaluateConfig:
+class EvaluateConfig(_Section):
     """The evaluation in MuJoCo (``hgc.eval``, ``python -m flows.evaluate``)."""
 
     per_object: int = 2  # grasps executed per object and view, best first (paper: top 2)
@@ -316,7 +360,8 @@ class EvaluateConfig:
     clearing_scenes: int = 2  # scenes per (layout, object count) setting of the clearing mode
     clearing_counts: tuple[int, ...] = (4, 8, 12)  # objects per clearing scene (the paper's real-robot rows)
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> Self:
         _require(self.per_object >= 1, "evaluate.per_object", "must be >= 1")
         _require(0.0 <= self.pregrasp_clearance <= 0.02, "evaluate.pregrasp_clearance", "must be in [0, 0.02] m")
         _require(0.0 <= self.min_score < 1.0, "evaluate.min_score", "must be in [0, 1)")
@@ -325,99 +370,62 @@ class EvaluateConfig:
         _require(self.clearing_scenes >= 1, "evaluate.clearing_scenes", "must be >= 1")
         _require(len(self.clearing_counts) >= 1 and min(self.clearing_counts) >= 1, "evaluate.clearing_counts",
                  "must list object counts >= 1")
+        return self
 
 
-@dataclass(frozen=True)
-class Config:
+class Config(_Frozen):
     """The whole pipeline's settings, one section per stage."""
 
-    run: RunConfig = field(default_factory=RunConfig)
-    hand: HandConfig = field(default_factory=HandConfig)
-    objects: ObjectsConfig = field(default_factory=ObjectsConfig)
-    grasps: GraspsConfig = field(default_factory=GraspsConfig)
-    scenes: ScenesConfig = field(default_factory=ScenesConfig)
-    model: ModelConfig = field(default_factory=ModelConfig)
-    train: TrainConfig = field(default_factory=TrainConfig)
-    evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
+    run: RunConfig = Field(default_factory=RunConfig)
+    hand: HandConfig = Field(default_factory=HandConfig)
+    objects: ObjectsConfig = Field(default_factory=ObjectsConfig)
+    grasps: GraspsConfig = Field(default_factory=GraspsConfig)
+    scenes: ScenesConfig = Field(default_factory=ScenesConfig)
+    model: ModelConfig = Field(default_factory=ModelConfig)
+    train: TrainConfig = Field(default_factory=TrainConfig)
+    evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)
 
     def to_dict(self) -> dict[str, Any]:
-        return _to_plain(self)
+        """Plain YAML/JSON values (tuples as lists): what checkpoints and MLflow store."""
+        return self.model_dump(mode="json")
 
 
 # --------------------------------------------------------------------------- loading
 
-
-def _to_plain(obj: Any) -> Any:
-    if dataclasses.is_dataclass(obj):
-        return {f.name: _to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, tuple):
-        return [_to_plain(x) for x in obj]
-    return obj
+_SECTION_KEYS: dict[type, str] = {f.annotation: name for name, f in Config.model_fields.items()}
 
 
-def _coerce(value: Any, hint: Any, key: str) -> Any:
-    """Check ``value`` against the type ``hint``; return it in the field's own type."""
-    origin = typing.get_origin(hint)
-    if dataclasses.is_dataclass(hint):
-        _require(isinstance(value, dict), key, f"expected a mapping of settings, got {value!r}")
-        return _build(hint, value, key)
-    if origin is Literal:
-        choices = typing.get_args(hint)
-        _require(value in choices, key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
-        return value
-    if origin is tuple:
-        args = typing.get_args(hint)
-        if not isinstance(value, list | tuple):
-            value = [value]
-        if args[-1] is Ellipsis:  # tuple[T, ...]: any length
-            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        _require(len(value) == len(args), key, f"expected {len(args)} values, got {len(value)}")
-        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
-    if origin in (typing.Union, types.UnionType):
-        args = typing.get_args(hint)
-        if value is None and type(None) in args:
-            return None
-        errors = []
-        for a in args:
-            if a is type(None):
-                continue
-            try:
-                return _coerce(value, a, key)
-            except ConfigError as e:
-                errors.append(str(e))
-        raise ConfigError(errors[0] if errors else f"{key}: bad value {value!r}")
-    if hint is bool:
-        _require(isinstance(value, bool), key, f"expected true/false, got {value!r}")
-        return value
-    if hint is int:
-        _require(isinstance(value, int) and not isinstance(value, bool), key, f"expected an integer, got {value!r}")
-        return value
-    if hint is float:
-        _require(isinstance(value, int | float) and not isinstance(value, bool), key,
-                 f"expected a number, got {value!r}")
-        return float(value)
-    if hint is str:
-        _require(isinstance(value, str), key, f"expected a string, got {value!r}")
-        return value
-    raise ConfigError(f"{key}: unsupported setting type {hint!r}")
+def _dotted(prefix: str, loc: tuple) -> str:
+    key = prefix
+    for part in loc:
+        key = f"{key}[{part}]" if isinstance(part, int) else (f"{key}.{part}" if key else str(part))
+    return key
 
 
-def _build(cls: type, values: dict[str, Any], prefix: str) -> Any:
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    for k in values:
-        key = f"{prefix}.{k}" if prefix else str(k)
-        _require(k in names, key, f"unknown setting; known in {prefix or 'the top level'}: {', '.join(sorted(names))}")
-    kwargs = {}
-    for k, v in values.items():
-        key = f"{prefix}.{k}" if prefix else k
-        kwargs[k] = _coerce(v, hints[k], key)
+def _config_error(e: ValidationError, model: type, prefix: str) -> ConfigError:
+    """The first of pydantic's errors as a :class:`ConfigError` that starts with the dotted key."""
+    err = e.errors()[0]
+    loc, ctx = tuple(err["loc"]), err.get("ctx") or {}
+    if isinstance(ctx.get("error"), ConfigError):  # a section's own range check: already keyed
+        return ctx["error"]
+    key = _dotted(prefix, loc)
+    if err["type"] == "extra_forbidden":
+        for part in loc[:-1]:  # the model that holds the unknown key
+            model = model.model_fields[part].annotation if isinstance(part, str) else model
+        where = _dotted(prefix, loc[:-1]) or "the top level"
+        return ConfigError(f"{key}: unknown setting; known in {where}: {', '.join(sorted(model.model_fields))}")
+    if err["type"] in ("too_long", "too_short"):
+        n = ctx.get("max_length") if err["type"] == "too_long" else ctx.get("min_length")
+        return ConfigError(f"{key}: expected {n} values, got {ctx.get('actual_length')}")
+    msg = err["msg"]
+    return ConfigError(f"{key}: {msg[:1].lower()}{msg[1:]}, got {err['input']!r}")
+
+
+def _validate(tree: dict[str, Any]) -> Config:
     try:
-        return cls(**kwargs)
-    except ConfigError:
-        raise
-    except TypeError as e:  # pragma: no cover - guarded by the key check above
-        raise ConfigError(f"{prefix}: {e}") from e
+        return Config.model_validate(tree)
+    except ValidationError as e:
+        raise _config_error(e, Config, "") from None
 
 
 def apply_override(tree: dict[str, Any], assignment: str) -> None:
@@ -463,9 +471,9 @@ def load_config(path: str | Path | None = None, overrides: typing.Iterable[str] 
         tree = loaded
     for o in overrides:
         apply_override(tree, o)
-    return _build(Config, tree, "")
+    return _validate(tree)
 
 
 def config_from_dict(tree: dict[str, Any]) -> Config:
     """A :class:`Config` from a plain tree (``Config.to_dict()``, e.g. stored in a checkpoint)."""
-    return _build(Config, tree, "")
+    return _validate(tree)

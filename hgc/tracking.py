@@ -23,6 +23,8 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from pydantic import BaseModel
+
 # Read by MLflow at call time; set before import so that our own calls stay quiet:
 # no "View run at" lines (printed for HTTP servers) and no tqdm bars when downloading.
 os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")
@@ -96,13 +98,15 @@ def sanitize_key(key: str) -> str:
 
 
 def flatten_params(params: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
-    """Nested mappings (and dataclasses) -> ``{"train.lr": "0.001"}``; values as strings
+    """Nested mappings (and dataclasses, pydantic models) -> ``{"train.lr": "0.001"}``; values as strings
     (lists/tuples via ``str``), truncated to MLflow's param value limit."""
     out: dict[str, str] = {}
     for k, v in params.items():
         key = f"{prefix}{k}"
         if dataclasses.is_dataclass(v) and not isinstance(v, type):
             v = dataclasses.asdict(v)
+        elif isinstance(v, BaseModel):  # the stage configs (hgc.config)
+            v = v.model_dump(mode="json")
         if isinstance(v, Mapping):
             out.update(flatten_params(v, key + "."))
         else:

@@ -16,7 +16,6 @@ written atomically; a re-run keeps the finished batches that hold the scenes ask
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
@@ -65,7 +64,7 @@ def import_objects(cfg: Config, data_dir: str | Path, objects_dir: str | Path,
         find_mesh_files(folder)
     except MeshImportError as e:
         raise MeshImportError(f"{e}; {hint}") from e
-    ocfg = dataclasses.replace(cfg.objects, num_objects=0, import_dirs=(str(folder),), import_split="test")
+    ocfg = cfg.objects.replace(num_objects=0, import_dirs=(str(folder),), import_split="test")
     root = library_root(data_dir, folder)
     try:
         build_library(ocfg, root, cfg.run.seed, progress=log)
@@ -78,7 +77,7 @@ def import_objects(cfg: Config, data_dir: str | Path, objects_dir: str | Path,
 def scenes_config(cfg: Config, layout: str | None = None, objects_per_scene: int | None = None) -> Config:
     """``cfg`` with ``scenes.layout`` / ``scenes.objects_per_scene`` replaced where given (validated)."""
     changes = {k: v for k, v in (("layout", layout), ("objects_per_scene", objects_per_scene)) if v is not None}
-    return dataclasses.replace(cfg, scenes=dataclasses.replace(cfg.scenes, **changes)) if changes else cfg
+    return cfg.replace(scenes=cfg.scenes.replace(**changes)) if changes else cfg
 
 
 def novel_pool(library: ObjectLibrary, where: str | Path) -> list[str]:

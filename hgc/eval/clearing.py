@@ -249,8 +249,8 @@ def settle_spread(library: ObjectLibrary, pool: Sequence[str], count: int, cfg: 
             if attempt == SPREAD_RETRIES:
                 raise
             sc = cfg.scenes
-            cfg = dataclasses.replace(cfg, scenes=dataclasses.replace(
-                sc, spread_extent=sc.spread_extent * SPREAD_GROWTH, pile_extent=sc.pile_extent * SPREAD_GROWTH,
+            cfg = cfg.replace(scenes=sc.replace(
+                spread_extent=sc.spread_extent * SPREAD_GROWTH, pile_extent=sc.pile_extent * SPREAD_GROWTH,
                 crop_extent=min(2 * sc.table_half_extent, sc.crop_extent * SPREAD_GROWTH)))
             if log:
                 log(f"{count} objects ({sc.layout}) did not settle; square grown to "

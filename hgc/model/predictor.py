@@ -6,8 +6,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +72,7 @@ class GraspPredictor:
         if unknown:
             raise TypeError(f"GraspPredictor.from_checkpoint: {', '.join(sorted(unknown))} are not decoding settings "
                             f"({', '.join(DECODING_KEYS)})")
-        return cls(model, codec, dataclasses.replace(model_cfg, **decoding), device)
+        return cls(model, codec, model_cfg.replace(**decoding), device)
 
     @torch.inference_mode()
     def predict(self, points) -> GraspSet:

@@ -1,6 +1,5 @@
 """Labelled views: points on real surfaces, labels consistent with the scene, determinism."""
 
-import dataclasses
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ SURFACE_TOLERANCE = 0.002  # m, the issue's bound: points lie on object or table
 @pytest.fixture(scope="module")
 def views(grasp_library):
     root, cfg = grasp_library
-    exact = dataclasses.replace(cfg, scenes=dataclasses.replace(cfg.scenes, depth_noise=0.0))
+    exact = cfg.replace(scenes=cfg.scenes.replace(depth_noise=0.0))
     lib = ObjectLibrary(root)
     v, _, _ = make_scene_views(root, load_hand(), lib, "train", 0, exact)
     return root, exact, lib, v

@@ -5,7 +5,6 @@ from __future__ import annotations
 import logging
 import os
 import re
-from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -110,7 +109,7 @@ def test_folder_without_meshes_is_an_error(tmp_path):
         find_mesh_files(tmp_path)
     with pytest.raises(MeshImportError, match="not found"):
         find_mesh_files(tmp_path / "missing")
-    cfg = replace(ObjectsConfig(num_objects=1), import_dirs=(str(tmp_path),))
+    cfg = ObjectsConfig(num_objects=1).replace(import_dirs=(str(tmp_path),))
     with pytest.raises(MeshImportError, match=str(tmp_path)):
         plan_library(cfg, 0)
 

@@ -1,7 +1,6 @@
 """Free-fall drop: objects end at rest on the table, without interpenetration, reproducibly;
 dense scenes are piles, structured ones keep objects apart, views see mostly objects."""
 
-import dataclasses
 
 import mujoco
 import numpy as np
@@ -38,7 +37,7 @@ def scene_setup(tmp_path_factory, repo_root):
 @pytest.mark.parametrize("layout", ["dense", "structured"])
 def test_settled_objects_rest_on_the_table_without_interpenetration(scene_setup, layout):
     records, scfg = scene_setup
-    scfg = dataclasses.replace(scfg, layout=layout, objects_per_scene=len(records))
+    scfg = scfg.replace(layout=layout, objects_per_scene=len(records))
     s = settle(records, scfg, np.random.default_rng(0))
     assert s.poses.shape == (len(records), 4, 4)
     assert np.all(np.abs(s.poses[:, :2, 3]) < scfg.table_half_extent) and np.all(s.poses[:, 2, 3] > 0)
@@ -56,7 +55,7 @@ def test_settled_objects_rest_on_the_table_without_interpenetration(scene_setup,
 @pytest.mark.parametrize("layout", ["dense", "structured"])
 def test_same_seed_same_scene(scene_setup, layout):
     records, scfg = scene_setup
-    scfg = dataclasses.replace(scfg, layout=layout, region_jitter=0.05)
+    scfg = scfg.replace(layout=layout, region_jitter=0.05)
     a = settle(records, scfg, np.random.default_rng(5))
     b = settle(records, scfg, np.random.default_rng(5))
     np.testing.assert_array_equal(a.poses, b.poses)
@@ -92,7 +91,7 @@ def _footprints(records, poses):
 
 def test_dense_layout_is_a_pile(scene_setup):
     records, scfg = scene_setup
-    scfg = dataclasses.replace(scfg, layout="dense", objects_per_scene=len(records))
+    scfg = scfg.replace(layout="dense", objects_per_scene=len(records))
     s = settle(records, scfg, np.random.default_rng(0))
     assert np.array_equal(s.centre, [0.0, 0.0]) and np.array_equal(s.target, [0.0, 0.0, 0.0])
     half = region_half_extent(scfg)
@@ -107,7 +106,7 @@ def test_dense_layout_is_a_pile(scene_setup):
 
 def test_structured_layout_keeps_objects_apart(scene_setup):
     records, scfg = scene_setup
-    scfg = dataclasses.replace(scfg, layout="structured", objects_per_scene=len(records))
+    scfg = scfg.replace(layout="structured", objects_per_scene=len(records))
     s = settle(records, scfg, np.random.default_rng(0))
     m, d = _settled_model(records, s, scfg)
     assert not _object_pairs_in_contact(m, d, len(records))
@@ -122,7 +121,7 @@ def test_structured_layout_keeps_objects_apart(scene_setup):
 
 def test_region_jitter_moves_the_pile(scene_setup):
     records, scfg = scene_setup
-    scfg = dataclasses.replace(scfg, layout="dense", region_jitter=0.1)
+    scfg = scfg.replace(layout="dense", region_jitter=0.1)
     s = settle(records, scfg, np.random.default_rng(3))
     assert np.abs(s.centre).max() <= 0.1 and np.abs(s.centre).max() > 0
     assert np.linalg.norm(np.median(s.poses[:, :2, 3], axis=0) - s.centre) < region_half_extent(scfg)
@@ -131,7 +130,7 @@ def test_region_jitter_moves_the_pile(scene_setup):
 def test_dense_drop_poses_do_not_overlap_and_fit_the_bin(scene_setup):
     records, scfg = scene_setup
     records = records + records  # an object may appear more than once; a crowded bin stacks higher
-    scfg = dataclasses.replace(scfg, layout="dense")
+    scfg = scfg.replace(layout="dense")
     centre = np.array([0.05, -0.02])
     for seed in range(5):
         poses = initial_poses(records, scfg, np.random.default_rng(seed), centre)
@@ -146,19 +145,19 @@ def test_dense_drop_poses_do_not_overlap_and_fit_the_bin(scene_setup):
 def test_region_settings_are_checked(scene_setup):
     _, scfg = scene_setup
     with pytest.raises(ConfigError, match="scenes.pile_extent"):
-        dataclasses.replace(scfg, pile_extent=0.9)  # wider than the 0.8 m table
+        scfg.replace(pile_extent=0.9)  # wider than the 0.8 m table
     with pytest.raises(ConfigError, match="scenes.spread_extent"):
-        dataclasses.replace(scfg, region_jitter=0.2, spread_extent=0.45)
+        scfg.replace(region_jitter=0.2, spread_extent=0.45)
     with pytest.raises(ConfigError, match="scenes.crop_margin"):
-        dataclasses.replace(scfg, crop_margin=-0.01)
-    assert crop_half_extent(dataclasses.replace(scfg, crop_margin=1.0)) == scfg.crop_extent / 2
+        scfg.replace(crop_margin=-0.01)
+    assert crop_half_extent(scfg.replace(crop_margin=1.0)) == scfg.crop_extent / 2
 
 
 def test_dense_views_are_mostly_objects(scene_setup):
     """Cropped to the region, at least 40% of a dense scene's view points lie on objects (issue 7)."""
     records, scfg = scene_setup
     records = records + records[:2]  # ten objects, as in conf/default.yaml (measured 44-54% over 8 seeds)
-    scfg = dataclasses.replace(scfg, layout="dense", objects_per_scene=len(records))
+    scfg = scfg.replace(layout="dense", objects_per_scene=len(records))
     rng = np.random.default_rng(1)
     s = settle(records, scfg, rng)
     m, d = _settled_model(records, s, scfg)
@@ -177,6 +176,6 @@ def test_dense_views_are_mostly_objects(scene_setup):
 
 def test_impossible_settle_names_the_settings(scene_setup):
     records, scfg = scene_setup
-    scfg = dataclasses.replace(scfg, max_settle_time=0.05, max_resamples=1)
+    scfg = scfg.replace(max_settle_time=0.05, max_resamples=1)
     with pytest.raises(SettleError, match="scenes.max_settle_time"):
         settle(records, scfg, np.random.default_rng(0))
