@@ -1,0 +1,285 @@
+"""Pictures of predicted grasps on a stored view: the cloud with the hands drawn on it, the scene
+rendered in MuJoCo with the hand at each grasp, and 3-D files of both.
+
+    python -m hgc.eval.pictures --data-dir data --split test --view 0 [--checkpoint PATH] --out DIR
+
+predicts on the view (the shipped checkpoint unless ``--checkpoint``) and writes into DIR:
+``grasps_cloud_<view>.png`` (the observed cloud, shaded by height, with the hand drawn at the
+best grasps by forward kinematics (palm face, finger sticks, fingertips), one colour per grasp
+type, two viewpoints), ``grasps_scene_<view>.png``
+(one column per grasp: the stored scene with the hand at the predicted palm pose and joints,
+two viewpoints), ``scene_<view>.glb`` and ``cloud_<view>.ply`` (``hgc.eval.scene_export``);
+``<view>`` is the view index given. The hand is placed, not executed: the pictures show
+what the network proposed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from PIL import Image
+
+from hgc.eval.scene_export import cloud_colours, export_cloud_ply, export_scene, type_rgba
+from hgc.grasps.grasp_set import GraspSet
+from hgc.hand import Hand
+from hgc.io.scenes import SceneStore
+from hgc.labels.figures import TYPE_COLOURS
+from hgc.objects import ObjectLibrary
+from hgc.sim.drop import scene_mjcf
+from hgc.sim.hand_state import HandIndex
+from hgc.sim.render import render_views, save_png
+from hgc.sim.scene_grasp import HAND_PARK
+
+CLOUD_FIGSIZE = (12.0, 6.0)  # inches of the cloud figure (two 3-D panels side by side)
+CLOUD_DPI = 100  # the cloud PNG is CLOUD_FIGSIZE * CLOUD_DPI pixels
+# Colours of the cloud PNG's palette: a third of the RGB file's size (~140 kB instead of ~470 kB);
+# the few pure colours of the hands and the legend keep their value (within a few levels, tested).
+PNG_COLOURS = 128
+CLOUD_VIEWS = [(35.0, -60.0), (90.0, -90.0)]  # (elevation, azimuth) deg of the panels: oblique and from above
+CLOUD_MAX_POINTS = 10000  # points drawn at most (an even subsample: keeps the PNG small and the plot quick)
+CLOUD_CMAP = "Greys"  # points shaded by height: table light, objects darker
+CLOUD_SHADE = (-0.15, 0.12)  # m, heights mapped to the ends of CLOUD_CMAP
+OBJECT_Z = 0.005  # m, points higher than this above the table top are on objects (they set the zoom)
+ZOOM_MARGIN = 0.03  # m, shown around the hands and the object points; the table beyond is clipped
+HAND_LINE_WIDTH = 2.0  # points, the palm face and finger sticks (wide enough for pixels of the pure type colour)
+TIP_SIZE = 18  # points^2, fingertip markers
+SCENE_TILE = 320  # px, side of one rendered tile
+SCENE_DISTANCE = 0.55  # m, camera distance from the grasp (the hand, ~24 cm long, and its neighbours)
+SIDE_VIEW = (90.0, -20.0)  # deg: second row = the first view's azimuth turned by this, at this elevation
+LABEL_RGB = (255, 255, 255)  # tile caption colour
+
+
+# --------------------------------------------------------------------------- the hand as lines
+FACE_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], float)  # a closed rectangle, x half sides
+
+
+def hand_skeleton(hand: Hand, palm_pose: np.ndarray, joints: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+    """The hand at one configuration as polylines: the palm as the face of its largest box that
+    looks along the approach axis, each finger as a stick through its joints to the fingertip.
+
+    Args: palm_pose: (4, 4) float, palm -> world (m). joints: (20,) float rad, ``hand.joint_names`` order.
+    Returns: polylines, each (P, 3) float m, world; fingertips (5, 3) float m, world, thumb first.
+    """
+    desc = hand.description
+    palm_pose, q = np.asarray(palm_pose, float)[None], hand.couple(joints)[None]
+    links = hand.link_poses(palm_pose, q)[0]
+    tips = hand.fingertip_positions(palm_pose, q)[0]
+    palm_geoms = desc.links[0].geoms  # the root link's geoms come first in geom order
+    boxes = [i for i, g in enumerate(palm_geoms) if g.kind == "box"]
+    lines = []
+    if boxes:
+        b = max(boxes, key=lambda i: float(np.prod(palm_geoms[i].size)))
+        T, size = hand.geom_poses(palm_pose, q)[0, b], np.asarray(palm_geoms[b].size, float)
+        toward = T[:3, :3].T @ (palm_pose[0, :3, :3] @ hand.approach_axis)  # approach axis in the box frame
+        n = int(np.argmax(np.abs(toward)))
+        u, v = [a for a in range(3) if a != n]
+        local = np.zeros((len(FACE_CORNERS), 3))
+        local[:, [u, v]] = FACE_CORNERS * size[[u, v]]
+        local[:, n] = np.sign(toward[n]) * size[n]
+        lines.append(local @ T[:3, :3].T + T[:3, 3])
+    for f, (name, _) in enumerate(desc.fingertips):
+        chain, i = [], hand.link_names.index(name)
+        while i > 0:  # up the finger to the palm (the root link, whose origin is not a joint)
+            chain.append(links[i, :3, 3])
+            i = desc.links[i].parent
+        lines.append(np.vstack([np.stack(chain[::-1]), tips[f]]))
+    return lines, tips
+
+
+def _grasp_label(hand: Hand, grasps: GraspSet, r: int) -> str:
+    return f"{r + 1}. {hand.type_names[int(grasps.types[r])]}  {float(grasps.scores[r]):.2f}"
+
+
+# --------------------------------------------------------------------------- figures
+def cloud_grasps_figure(points: np.ndarray, grasps: GraspSet, hand: Hand, out_path: str | Path,
+                        max_grasps: int = 10, camera_pose: np.ndarray | None = None) -> Path:
+    """A PNG of the cloud with the hand drawn at the best ``max_grasps`` grasps (two viewpoints).
+
+    Args:
+        points: (N, 3) float m, world frame, the observed cloud.
+        grasps: world-frame grasps, best first (``GraspPredictor.predict``).
+        out_path: the PNG, ``CLOUD_FIGSIZE * CLOUD_DPI`` pixels.
+        camera_pose: (4, 4) float camera -> world of the view: the first panel looks from its
+            side (the cloud is seen as observed); None = ``CLOUD_VIEWS[0]``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    shown = pts[:: max(1, int(np.ceil(len(pts) / CLOUD_MAX_POINTS)))]
+    k = min(int(max_grasps), len(grasps))
+    palms = grasps.palm_poses()[:k]
+    drawn = [hand_skeleton(hand, palms[r], grasps.joints[r]) for r in range(k)]
+    lines, tips = [d[0] for d in drawn], [d[1] for d in drawn]
+    on_objects = shown[shown[:, 2] > OBJECT_Z]
+    extent = np.vstack([on_objects if len(on_objects) else shown] + [np.vstack(g) for g in lines])
+    centre = (extent.max(0) + extent.min(0)) / 2
+    half = (extent.max(0) - extent.min(0)).max() / 2 + ZOOM_MARGIN
+    views = list(CLOUD_VIEWS)
+    if camera_pose is not None:
+        eye = np.asarray(camera_pose)[:3, 3] - centre
+        views[0] = (float(np.degrees(np.arctan2(eye[2], np.linalg.norm(eye[:2])))),
+                    float(np.degrees(np.arctan2(eye[1], eye[0]))))
+    fig = plt.figure(figsize=CLOUD_FIGSIZE, dpi=CLOUD_DPI)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.95, wspace=0.0)
+    for p, (elev, azim) in enumerate(views):
+        ax = fig.add_subplot(1, len(views), p + 1, projection="3d")
+        ax.scatter(*shown.T, s=0.5, c=shown[:, 2], cmap=CLOUD_CMAP, vmin=CLOUD_SHADE[0], vmax=CLOUD_SHADE[1],
+                   depthshade=False, axlim_clip=True)
+        for r in range(k):
+            colour = TYPE_COLOURS[int(grasps.types[r])]
+            ax.add_collection3d(Line3DCollection(lines[r], colors=colour, linewidths=HAND_LINE_WIDTH))
+            ax.scatter(*tips[r].T, s=TIP_SIZE, c=colour, depthshade=False)
+        for axis, (lo, hi) in zip("xyz", zip(centre - half, centre + half, strict=True), strict=True):
+            getattr(ax, f"set_{axis}lim")(lo, hi)
+        ax.set_box_aspect((1, 1, 1), zoom=1.25)  # equal axis ranges: the hand keeps its proportions
+        ax.view_init(elev=elev, azim=azim)
+        ax.set_axis_off()
+    handles = [Line2D([], [], color=TYPE_COLOURS[int(grasps.types[r])], lw=3, label=_grasp_label(hand, grasps, r))
+               for r in range(k)]
+    if handles:
+        fig.legend(handles=handles, loc="upper left", fontsize=8, title="rank. type score", title_fontsize=8)
+    fig.suptitle(f"{len(pts)} points, best {k} of {len(grasps)} grasps", fontsize=10)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=CLOUD_DPI)
+    plt.close(fig)
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    image = Image.open(buffer).convert("RGB")
+    image.quantize(colors=PNG_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(
+        out_path, optimize=True)
+    return out_path
+
+
+def _camera_angles(camera_pose: np.ndarray) -> tuple[float, float]:
+    """(azimuth, elevation) deg of a free camera looking from the view camera's side, as in
+    ``hgc.labels.figures.scene_figure``. camera_pose: (4, 4) camera -> world."""
+    eye = np.asarray(camera_pose)[:3, 3]
+    az = float(np.degrees(np.arctan2(-eye[1], -eye[0])))
+    return az, -float(np.degrees(np.arctan2(eye[2], np.linalg.norm(eye[:2]))))
+
+
+def _caption(tile: np.ndarray, text: str) -> np.ndarray:
+    """The (H, W, 3) uint8 tile with ``text`` written in its top-left corner."""
+    from PIL import ImageDraw
+
+    img = Image.fromarray(tile)
+    ImageDraw.Draw(img).text((6, 4), text, fill=LABEL_RGB)
+    return np.asarray(img)
+
+
+def scene_grasps_figure(root, view, grasps: GraspSet, hand: Hand, table_half_extent: float,
+                        out_path: str | Path, max_grasps: int = 3) -> Path:
+    """A PNG rendered in MuJoCo: one column per grasp (best first), the scene of ``view`` with the
+    hand placed at the grasp's palm pose and joints, coloured by its type; rows: the view camera's
+    side and a side view. Without grasps, one column of the scene alone.
+
+    Args:
+        root: data directory (object library). view: ``hgc.io.SceneView`` (objects at their poses).
+        grasps: world-frame grasps, best first. table_half_extent: m (``scenes.table_half_extent``).
+        out_path: the PNG, ``SCENE_TILE`` px per tile.
+    """
+    lib = ObjectLibrary(root)
+    records = [lib.get(oid) for oid, _ in view.objects]
+    poses = np.stack([p for _, p in view.objects])
+    xml = scene_mjcf(records, poses, table_half_extent, visual=True, hand=hand.mjcf_parts(pos=HAND_PARK))
+    model = mujoco.MjModel.from_xml_string(xml)
+    idx = HandIndex.of(model, hand)
+    hand_geoms = idx.hand_body[model.geom_bodyid]
+    az, el = _camera_angles(view.camera_pose)
+    views = [(az, el), (az + SIDE_VIEW[0], SIDE_VIEW[1])]
+    k = min(int(max_grasps), len(grasps))
+    palms = grasps.palm_poses()[:k]
+    columns = []
+    for r in range(max(k, 1)):
+        data = mujoco.MjData(model)
+        lookat = np.zeros(3)
+        if k:
+            idx.place(data, palms[r], hand.couple(grasps.joints[r]))
+            model.geom_rgba[hand_geoms] = type_rgba([grasps.types[r]])[0] / 255.0
+            lookat = palms[r][:3, :3] @ hand.palm_center + palms[r][:3, 3]
+        mujoco.mj_forward(model, data)
+        tiles = render_views(model, data, lookat=lookat, distance=SCENE_DISTANCE, views=views,
+                             width=SCENE_TILE, height=SCENE_TILE)
+        label = _grasp_label(hand, grasps, r) if k else "no grasps"
+        columns.append(np.concatenate([_caption(tiles[0], label)] + tiles[1:], axis=0))
+    return save_png(np.concatenate(columns, axis=1), out_path)
+
+
+# --------------------------------------------------------------------------- one view, all pictures
+def point_scores(predictor, points: np.ndarray) -> np.ndarray:
+    """(N, 5) float graspable probability per point and grasp type from a ``GraspPredictor``'s network.
+
+    Args: points: (N, 3) float m, world frame (as for ``predictor.predict``).
+    """
+    import torch
+
+    from hgc.model.decoding import graspable_scores
+    from hgc.model.predictor import check_cloud
+
+    x = torch.from_numpy(check_cloud(points)).to(predictor.device)[None]
+    with torch.inference_mode():
+        return graspable_scores({k: v[0] for k, v in predictor.model(x).items()}).float().cpu().numpy()
+
+
+def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps, hand: Hand,
+                  table_half_extent: float, out_dir: str | Path) -> list[Path]:
+    """Every picture of one stored view and its grasps (see the module docstring for the files).
+
+    Args:
+        root: data directory. split: "train", "test" or None (all), as ``SceneStore``.
+        view_index: the view in that store; names the files.
+        predictor_or_grasps: a ``GraspPredictor`` (predicts on the view's cloud; the PLY is
+            coloured by each point's best type) or a world-frame ``GraspSet`` (grey PLY).
+        table_half_extent: m (``scenes.table_half_extent``). out_dir: folder, created.
+    Returns: [cloud PNG, scene PNG, GLB, PLY].
+    """
+    view = SceneStore(root, split).view(view_index)
+    if isinstance(predictor_or_grasps, GraspSet):
+        grasps, scores = predictor_or_grasps, None
+    else:
+        grasps = predictor_or_grasps.predict(view.points)
+        scores = point_scores(predictor_or_grasps, view.points)
+    out = Path(out_dir)
+    v = int(view_index)
+    return [cloud_grasps_figure(view.points, grasps, hand, out / f"grasps_cloud_{v}.png",
+                                camera_pose=view.camera_pose),
+            scene_grasps_figure(root, view, grasps, hand, table_half_extent, out / f"grasps_scene_{v}.png"),
+            export_scene(root, view, grasps, hand, out / f"scene_{v}.glb", table_half_extent=table_half_extent),
+            export_cloud_ply(view.points, cloud_colours(len(view.points), scores), out / f"cloud_{v}.ply")]
+
+
+def main(argv: list[str] | None = None) -> None:
+    from hgc.config import load_config
+    from hgc.hand import load_hand
+    from hgc.model import GraspPredictor
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data-dir", default="data")
+    p.add_argument("--split", default="test", help="train, test or all")
+    p.add_argument("--view", type=int, default=0, help="view index in the split")
+    p.add_argument("--checkpoint", default=None, help="model checkpoint (default: the shipped one)")
+    p.add_argument("--config", default=None, help="the config the scenes were made with (table size, hand)")
+    p.add_argument("--out", default="docs/img/predicted")
+    args = p.parse_args(argv)
+    cfg = load_config(args.config)
+    start = time.perf_counter()
+    predictor = GraspPredictor.from_checkpoint(args.checkpoint)
+    split = None if args.split == "all" else args.split
+    for path in view_pictures(args.data_dir, split, args.view, predictor, load_hand(cfg.hand.name),
+                              cfg.scenes.table_half_extent, args.out):
+        print(path)
+    print(f"{time.perf_counter() - start:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
