@@ -88,6 +88,7 @@ train:
   device: auto
 evaluate:
   per_object: 2            # grasps executed per object and view (paper: top 2)
+  scenes: 5                # test scenes the main job (and flows.evaluate without --scenes) uses; 0 = all
   mode: approach           # placed: the paper's looser mode (hand placed at the pose, no approach)
   pregrasp_check: true     # drop HGC-Net grasps whose open hand at the pre-grasp pose holds cloud points
   pregrasp_clearance: 0.002
@@ -97,3 +98,4 @@ evaluate:
   graspit_proposals: 360   # per scene (paper: 360)
   clearing_scenes: 2       # per (layout, object count)
   clearing_counts: [4, 8, 12]
+  pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run

@@ -1,5 +1,6 @@
 # The paper's scale (Li et al., ICRA 2022, section IV): 179+ objects, 512 points each.
-# Meant for a cluster: far beyond one laptop (scale-out on Dask is not wired yet).
+# Meant for a cluster: run it with --set run.runner=dask --set run.dask_address=tcp://HOST:8786
+# (docs/scaling.md: ~210 core-hours of data, ~400 CPU core-hours of training).
 run:
   seed: 0
   workers: 16

@@ -11,7 +11,7 @@ Scenes:
   ``<data-dir>/benchmarks/`` (``hgc.eval.benchmark``; a re-run reuses them);
 - ``--objects-dir DIR``: new scenes of the meshes in DIR (.obj/.stl/.ply, any units),
   imported into ``<data-dir>/benchmarks/<folder>/`` first.
-``--scenes N`` uses N scenes (default: all stored, or ``scenes.test_scenes`` new ones).
+``--scenes N`` uses N scenes (default ``evaluate.scenes``; 0 = every stored one).
 
 Per view and object the best ``evaluate.per_object`` grasps are executed by the data
 stages' execution (``hgc.eval.protocol``; ``--mode placed``: the paper's looser mode).
@@ -19,13 +19,16 @@ Prints a table, writes JSON (``method``, ``success_rate``, ``completion_rate``,
 ``interpenetration_cm3``, ``time_per_view_s``, ``attempts``, ``objects``, ``scenes``, the
 grasp figures and per type), the grasps as pre-grasp / grasp / squeeze triples (``.npz``
 beside the JSON, ``hgc.eval.export``), and logs an MLflow run (experiment
-``hgc-evaluate``) with both as artifacts. ``--clearing`` runs the sequential clearing mode
+``hgc-evaluate``) with both as artifacts, and pictures of the first ``evaluate.pictures``
+views' proposed grasps (``hgc.eval.pictures``; beside the JSON in ``<out>-pictures/``).
+``--clearing`` runs the sequential clearing mode
 instead (``hgc.eval.clearing``). Without ``--checkpoint`` the shipped model is used.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 from pathlib import Path
 
@@ -53,6 +56,21 @@ def evaluation_scenes(cfg: Config, data_dir: str, scenes: int | None, seed: int 
     root, _ = build_eval_scenes(cfg, data_dir, seed if seed is not None else cfg.run.seed,
                                 scenes or cfg.scenes.test_scenes, objects_dir=objects_dir)
     return str(root), str(library_root(data_dir, objects_dir))
+
+
+def scene_count(cfg: Config, scenes: int | None) -> int | None:
+    """Scenes to evaluate on: ``scenes`` if given, else ``evaluate.scenes`` (None = every stored one)."""
+    return scenes if scenes is not None else (cfg.evaluate.scenes or None)
+
+
+def write_results(out: dict, path: str | Path) -> Path:
+    """The results as JSON at ``path``, whole or not at all (written beside it, then renamed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+    tmp.write_text(json.dumps(out, indent=1) + "\n")
+    os.replace(tmp, path)
+    return path
 
 
 def evaluation_views(root: str, scenes: int | None) -> tuple[SceneStore, list[int]]:
@@ -92,7 +110,7 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
 
 @task(task_run_name="evaluate-{method}")
 def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
-                  scenes: int | None, seed: int, export: str | None) -> dict:
+                  scenes: int | None, seed: int, export: str | None, pictures_dir: str) -> dict:
     hand = load_hand(cfg.hand.name)
     store, indices = evaluation_views(scene_root, scenes)
     library = ObjectLibrary(library_root)
@@ -102,6 +120,12 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
     result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
                             per_object=cfg.evaluate.per_object, mode=cfg.evaluate.mode, log=print)
     out = summarize(method, result, hand.type_names)
+    if cfg.evaluate.pictures:
+        from hgc.eval.pictures import view_pictures
+
+        out["pictures"] = [str(p) for i in indices[:cfg.evaluate.pictures]
+                           for p in view_pictures(scene_root, "test", i, propose(store.view(i)), hand,
+                                                  cfg.scenes.table_half_extent, pictures_dir, library_root)]
     if export:
         from hgc.eval.export import export_attempts
 
@@ -119,29 +143,34 @@ def clearing_task(cfg: Config, data_dir: str, method: str, checkpoint: str | Non
     return {"method": method, **out}
 
 
-def _track(tracking_uri: str, method: str, params: dict, out: dict, files: list[str]) -> str:
+def _track(tracking_uri: str, method: str, params: dict, out: dict, files: list[tuple[str, str | None]]) -> str:
+    """One MLflow run: params, the numeric results as metrics, results.json, and (file, artifact folder) pairs."""
     with Tracker.start(tracking_uri, EXPERIMENT, tags={"stage": "evaluate", "method": method}) as tracker:
         tracker.log_params(params)
         flat = {k: v for k, v in out.items() if isinstance(v, int | float) and not isinstance(v, bool)}
         tracker.log_metrics(flat, step=0)
         tracker.log_dict(out, "results.json")
-        for f in files:
-            tracker.log_artifact(f)
+        for f, folder in files:
+            tracker.log_artifact(f, folder)
         return tracker.run_id
 
 
 @flow(name="hgc-evaluate")
 def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
                   scenes: int | None = None, seed: int | None = None, objects_dir: str | None = None,
-                  export: str | None = None, tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
+                  export: str | None = None, tracking_uri: str = DEFAULT_TRACKING_URI,
+                  pictures_dir: str | None = None) -> dict:
+    scenes = scene_count(cfg, scenes)
+    pictures_dir = pictures_dir or tempfile.mkdtemp(prefix="hgc-pictures-")
     scene_root, library_root = evaluation_scenes(cfg, data_dir, scenes, seed, objects_dir)
     method_seed = cfg.run.seed if seed is None else seed
-    out = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export)
+    out = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export, pictures_dir)
     out["scene_root"] = scene_root
     params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"], "views": out["views"],
               "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "", "mode": cfg.evaluate.mode,
               "evaluate": cfg.to_dict()["evaluate"]}
-    out["mlflow_run_id"] = _track(tracking_uri, method, params, out, [export] if export else [])
+    files = ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])]
+    out["mlflow_run_id"] = _track(tracking_uri, method, params, out, files)
     return out
 
 
@@ -198,7 +227,8 @@ def main(args: StageArgs) -> None:
     if x.objects_dir and not Path(x.objects_dir).is_dir():
         raise FileNotFoundError(f"--objects-dir {x.objects_dir}: not a folder of meshes (.obj/.stl/.ply)")
     if x.objects_dir is None and x.seed is None and not x.clearing:
-        evaluation_views(str(args.data_dir), x.scenes)  # fail before the flow when there is nothing to evaluate
+        # fail before the flow when there is nothing to evaluate
+        evaluation_views(str(args.data_dir), scene_count(cfg, x.scenes))
     checkpoint = x.checkpoint
     if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
         checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
@@ -208,12 +238,12 @@ def main(args: StageArgs) -> None:
         print(clearing_table(out))
     else:
         export = str(Path(x.out).with_suffix(".npz")) if x.out else None
+        pictures = str(Path(x.out).with_name(f"{Path(x.out).stem}-pictures")) if x.out else None
         out = evaluate_flow(cfg, str(args.data_dir), x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
-                            args.tracking_uri)
+                            args.tracking_uri, pictures)
         print(table(out))
     if x.out:
-        Path(x.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(x.out).write_text(json.dumps(out, indent=1) + "\n")
+        write_results(out, x.out)
         print(f"results: {x.out}" + (f", grasps: {out['grasps_file']}" if out.get("grasps_file") else ""))
 
 
@@ -221,7 +251,8 @@ def build_parser():
     p = make_parser("flows.evaluate", "Evaluate grasps in MuJoCo on test scenes (Prefect flow, MLflow run).")
     p.add_argument("--checkpoint", default=None, help="checkpoint path or models:/NAME/VERSION (default: shipped)")
     p.add_argument("--method", default="hgc", choices=METHODS)
-    p.add_argument("--scenes", type=int, default=None, help="evaluate on N scenes (default: all stored)")
+    p.add_argument("--scenes", type=int, default=None,
+                   help="evaluate on N scenes (default: evaluate.scenes; 0 = all stored)")
     p.add_argument("--seed", type=int, default=None,
                    help="build new test scenes from this seed (default: the stored test split)")
     p.add_argument("--objects-dir", default=None, help="a folder of user meshes (.obj/.stl/.ply) to build scenes of")

@@ -4,7 +4,8 @@
 
 One task per object (trials stored in chunks, so a killed run loses only the chunk in
 flight); objects whose chunks are all on disk are skipped. Each task's trials run in a
-worker process (``hgc.parallel``: ``run.workers`` of them), so the tasks scale past the GIL.
+worker process (``hgc.parallel``: ``run.workers`` of them), so the tasks scale past the GIL;
+with ``run.runner=dask`` the tasks run on a Dask cluster instead (``flows.runners``).
 Ends with a success-rate table per object and type, printed and saved as a Prefect artifact.
 """
 
@@ -14,9 +15,9 @@ import time
 
 from prefect import flow, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
-from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.cli import StageArgs, make_parser, run_main
+from flows.runners import placement, task_runner, unit_workers
 from hgc import parallel
 from hgc.config import Config
 from hgc.grasps.summary import format_table, markdown_table, success_table
@@ -27,7 +28,8 @@ from hgc.objects import ObjectLibrary
 
 @task(retries=1, retry_delay_seconds=2, task_run_name="grasps-{object_id}")
 def synthesize_task(data_dir: str, object_id: str, cfg: Config) -> dict:
-    return parallel.submit(synthesize_stored_object, data_dir, object_id, cfg, workers=cfg.run.workers).result()
+    get_run_logger().info(f"{object_id} on {placement(cfg)}")
+    return parallel.submit(synthesize_stored_object, data_dir, object_id, cfg, workers=unit_workers(cfg)).result()
 
 
 @flow(name="hgc-grasps")
@@ -56,7 +58,7 @@ def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict
 
 def main(args: StageArgs) -> None:
     ObjectLibrary(args.data_dir)  # fail before the flow starts if there is no library
-    runner = ThreadPoolTaskRunner(max_workers=args.config.run.workers)
+    runner = task_runner(args.config)
     out = grasps_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), args.extra.split)
     print(out["table"])
     print(f"grasps: {out['objects']} objects, {out['simulated']} simulated now, {out['skipped']} already done, "

@@ -3,9 +3,9 @@
     python -m flows.scenes [--config conf/default.yaml] [--split all|train|test]
 
 One task per batch of ``scenes.scenes_per_batch`` scenes, run in a worker process
-(``hgc.parallel``); each batch is stored whole or not at all, and finished batches are
-skipped on a rerun. Ends with a summary: views,
-points per view, positives per grasp type.
+(``hgc.parallel``), or on a Dask cluster with ``run.runner=dask`` (``flows.runners``);
+each batch is stored whole or not at all, and finished batches are skipped on a rerun.
+Ends with a summary: views, points per view, positives per grasp type.
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from __future__ import annotations
 import time
 
 from prefect import flow, get_run_logger, task
-from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.cli import StageArgs, make_parser, run_main
+from flows.runners import placement, task_runner, unit_workers
 from hgc import parallel
 from hgc.config import Config
 from hgc.hand import load_hand
@@ -26,7 +26,8 @@ from hgc.objects import ObjectLibrary
 
 @task(retries=1, retry_delay_seconds=2, task_run_name="scenes-{split}-{batch}")
 def batch_task(data_dir: str, split: str, batch: int, cfg: Config) -> dict:
-    return parallel.submit(make_stored_batch, data_dir, split, batch, cfg, workers=cfg.run.workers).result()
+    get_run_logger().info(f"{split} batch {batch} on {placement(cfg)}")
+    return parallel.submit(make_stored_batch, data_dir, split, batch, cfg, workers=unit_workers(cfg)).result()
 
 
 @flow(name="hgc-scenes")
@@ -70,7 +71,7 @@ def main(args: StageArgs) -> None:
     library = ObjectLibrary(args.data_dir)  # fail before the flow starts if inputs are missing
     for s in splits:
         scene_object_pool(args.data_dir, library, s)
-    runner = ThreadPoolTaskRunner(max_workers=args.config.run.workers)
+    runner = task_runner(args.config)
     out = scenes_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), splits)
     print(summary(out, load_hand(args.config.hand.name).type_names))
 

@@ -341,6 +341,9 @@ class EvaluateConfig(_Section):
     """The evaluation in MuJoCo (``hgc.eval``, ``python -m flows.evaluate``)."""
 
     per_object: int = 2  # grasps executed per object and view, best first (paper: top 2)
+    # Test scenes evaluated by the main job and by `flows.evaluate` without --scenes (0 = every
+    # stored one). 5 of the default 10: the 20 views the results in docs/results.md use.
+    scenes: int = 5
     mode: Literal["approach", "placed"] = "approach"  # placed: the paper's looser mode, no approach
     # HGC-Net's proposals whose open hand at the pre-grasp pose holds points of the observed
     # cloud are dropped before the top-k per object (the cloud only: no scene model). Measured
@@ -359,15 +362,20 @@ class EvaluateConfig(_Section):
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     clearing_scenes: int = 2  # scenes per (layout, object count) setting of the clearing mode
     clearing_counts: tuple[int, ...] = (4, 8, 12)  # objects per clearing scene (the paper's real-robot rows)
+    # Views whose proposed grasps are drawn (cloud and scene PNGs, GLB, PLY: hgc.eval.pictures)
+    # and logged to the evaluation's MLflow run; the first ones of the evaluated scenes.
+    pictures: int = 1
 
     @model_validator(mode="after")
     def _check(self) -> Self:
         _require(self.per_object >= 1, "evaluate.per_object", "must be >= 1")
+        _require(self.scenes >= 0, "evaluate.scenes", "must be >= 0 (0 = every stored test scene)")
         _require(0.0 <= self.pregrasp_clearance <= 0.02, "evaluate.pregrasp_clearance", "must be in [0, 0.02] m")
         _require(0.0 <= self.min_score < 1.0, "evaluate.min_score", "must be in [0, 1)")
         _require(self.max_candidates >= 1, "evaluate.max_candidates", "must be >= 1")
         _require(self.graspit_proposals >= 1, "evaluate.graspit_proposals", "must be >= 1")
         _require(self.clearing_scenes >= 1, "evaluate.clearing_scenes", "must be >= 1")
+        _require(self.pictures >= 0, "evaluate.pictures", "must be >= 0")
         _require(len(self.clearing_counts) >= 1 and min(self.clearing_counts) >= 1, "evaluate.clearing_counts",
                  "must list object counts >= 1")
         return self

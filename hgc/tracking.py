@@ -57,6 +57,14 @@ def _sqlite_path(uri: str) -> Path | None:
     return None if path in ("", ":memory:") else Path(path)
 
 
+def absolute_tracking_uri(uri: str) -> str:
+    """``uri`` with a relative ``sqlite:///`` path made absolute (for processes with another cwd)."""
+    db = _sqlite_path(uri)
+    if db is None or db.is_absolute():
+        return uri
+    return f"sqlite:///{db.resolve()}" + (uri[uri.index("?"):] if "?" in uri else "")
+
+
 def _open_client(tracking_uri: str) -> MlflowClient:
     """A client whose store has been opened once, or a RuntimeError naming the URI."""
     try:

@@ -232,7 +232,7 @@ def point_scores(predictor, points: np.ndarray) -> np.ndarray:
 
 
 def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps, hand: Hand,
-                  table_half_extent: float, out_dir: str | Path) -> list[Path]:
+                  table_half_extent: float, out_dir: str | Path, library_root=None) -> list[Path]:
     """Every picture of one stored view and its grasps (see the module docstring for the files).
 
     Args:
@@ -241,6 +241,8 @@ def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps,
         predictor_or_grasps: a ``GraspPredictor`` (predicts on the view's cloud; the PLY is
             coloured by each point's best type) or a world-frame ``GraspSet`` (grey PLY).
         table_half_extent: m (``scenes.table_half_extent``). out_dir: folder, created.
+        library_root: the data directory of the scene's object library when it is not
+            ``root`` (evaluation scenes of ``--objects-dir`` meshes); None = ``root``.
     Returns: [cloud PNG, scene PNG, GLB, PLY].
     """
     view = SceneStore(root, split).view(view_index)
@@ -251,10 +253,11 @@ def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps,
         scores = point_scores(predictor_or_grasps, view.points)
     out = Path(out_dir)
     v = int(view_index)
+    lib = root if library_root is None else library_root
     return [cloud_grasps_figure(view.points, grasps, hand, out / f"grasps_cloud_{v}.png",
                                 camera_pose=view.camera_pose),
-            scene_grasps_figure(root, view, grasps, hand, table_half_extent, out / f"grasps_scene_{v}.png"),
-            export_scene(root, view, grasps, hand, out / f"scene_{v}.glb", table_half_extent=table_half_extent),
+            scene_grasps_figure(lib, view, grasps, hand, table_half_extent, out / f"grasps_scene_{v}.png"),
+            export_scene(lib, view, grasps, hand, out / f"scene_{v}.glb", table_half_extent=table_half_extent),
             export_cloud_ply(view.points, cloud_colours(len(view.points), scores), out / f"cloud_{v}.ply")]
 
 

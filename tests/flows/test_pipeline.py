@@ -4,28 +4,73 @@ the train stage leaves its MLflow run."""
 from __future__ import annotations
 
 import os
+import re
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
 pytestmark = pytest.mark.usefixtures("prefect_api")  # one real local Prefect server per session
 
+DEPLOY_TIMEOUT_S = 120  # flows.serve imports every stage and registers 7 deployments
 
-def test_pipeline_smoke_end_to_end(repo_root, tmp_path):
+
+def _prefect(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "prefect", *args], env=dict(os.environ), capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _wait_for_deployment(name: str, serving: subprocess.Popen, timeout: float = DEPLOY_TIMEOUT_S) -> None:
+    deadline = time.time() + timeout
+    while _prefect("deployment", "inspect", name).returncode != 0:
+        assert serving.poll() is None, serving.stdout.read()[-3000:]
+        assert time.time() < deadline, f"{name} was not served within {timeout} s"
+        time.sleep(1.0)
+
+
+def test_main_job_as_deployment_then_cli(repo_root, tmp_path):
+    """The documented path: `python -m flows.serve` (on the session's local server), then
+    `prefect deployment run 'hgc-pipeline/smoke' --watch` runs the main job to Completed on an
+    empty data directory; a stage deployment runs too; then `python -m flows.pipeline` on the
+    same directory reuses every stage and prints the summary table."""
     uri = f"sqlite:///{tmp_path}/mlruns/mlflow.db"
-    r = subprocess.run([sys.executable, "-m", "flows.pipeline", "--config", "conf/smoke.yaml", "--data-dir",
-                        str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert "built 6" in r.stdout and "positive points per type" in r.stdout
+    serving = subprocess.Popen([sys.executable, "-m", "flows.serve", "--config", "conf/smoke.yaml", "--data-dir",
+                                str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        _wait_for_deployment("hgc-pipeline/smoke", serving)
+        listed = _prefect("deployment", "ls").stdout
+        for stage in ("pipeline", "objects", "grasps", "scenes", "train", "evaluate", "clearing"):
+            assert f"hgc-{stage}/smoke" in listed, listed
+        bad = _prefect("deployment", "run", "hgc-train/smoke", "--param", 'cfg={"train": {"epochs": "many"}}')
+        assert bad.returncode != 0 and "epochs" in bad.stdout + bad.stderr  # the typed parameters are checked
+        run = _prefect("deployment", "run", "hgc-pipeline/smoke", "--watch", "--watch-timeout", "600", timeout=660)
+        assert run.returncode == 0 and "Completed" in run.stdout, run.stdout[-3000:] + run.stderr[-2000:]
+        stage = _prefect("deployment", "run", "hgc-objects/smoke", "--watch", "--watch-timeout", "120", timeout=180)
+        assert stage.returncode == 0 and "Completed" in stage.stdout, stage.stdout[-2000:]
+    finally:
+        os.killpg(serving.pid, signal.SIGTERM)
+        serving.wait(timeout=30)
+    for sub in ("objects", "grasps", "scenes", "models/hgc-net.pt", "eval/hgc-net.json", "eval/pictures"):
+        assert (tmp_path / sub).exists(), sub
     from hgc.io import SceneStore
 
     store = SceneStore(tmp_path)
     views = [store.view(i) for i in range(store.num_views)]
     assert views and all(v.graspable.any() for v in views), "a smoke view without any positive label"
-    check_training_run(uri, r.stdout)
+
+    r = subprocess.run([sys.executable, "-m", "flows.pipeline", "--config", "conf/smoke.yaml", "--data-dir",
+                        str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    summary = r.stdout[r.stdout.index("main job summary"):]
+    for stage in ("grasps", "scenes", "train", "evaluate"):
+        assert re.search(rf"^{stage}\s+reused", summary, re.M), summary
+    check_training_run(uri)
     check_evaluation(repo_root, tmp_path, uri)
+    check_tracking_ui(uri)
     contract = repo_root.parent / "shared" / "checks" / "contract.py"
     if not contract.is_file():
         pytest.skip("contract checker not available")
@@ -36,7 +81,7 @@ def test_pipeline_smoke_end_to_end(repo_root, tmp_path):
         assert c.returncode == 0, f"{what}: {c.stderr[-2000:]}"
 
 
-def check_training_run(uri: str, out: str) -> None:
+def check_training_run(uri: str) -> None:
     """The train stage left one MLflow run with params, per-epoch metrics, both checkpoints
     as artifacts, curves, and the best checkpoint registered as model hgc-net."""
     from mlflow.tracking import MlflowClient
@@ -55,7 +100,6 @@ def check_training_run(uri: str, out: str) -> None:
     assert "curves.png" in {a.path for a in client.list_artifacts(run.info.run_id)}
     versions = client.search_model_versions("name='hgc-net'")
     assert [v.version for v in versions] == ["1"] or [int(v.version) for v in versions] == [1]
-    assert "train: 2 epochs" in out
 
 
 def check_evaluation(repo_root, root, uri: str) -> None:
@@ -106,4 +150,45 @@ def check_evaluation(repo_root, root, uri: str) -> None:
     assert all(0 <= row["clearing_rate"] <= 1 and 1 <= row["attempts"] <= 3 for row in rows)  # cap ceil(1.5 * 2)
     client = MlflowClient(tracking_uri=uri)
     exp = client.get_experiment_by_name("hgc-evaluate")
-    assert len(client.search_runs([exp.experiment_id])) == len(runs) + 1
+    assert len(client.search_runs([exp.experiment_id])) == len(runs) + 2  # + the clearing and the main job's
+
+
+def check_tracking_ui(uri: str) -> None:
+    """`mlflow ui --backend-store-uri <the flows' URI>` serves the training and evaluation runs:
+    read back through the MLflow client over HTTP, as the UI reads them."""
+    import socket
+    import urllib.request
+
+    from mlflow.tracking import MlflowClient
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    ui = subprocess.Popen([sys.executable, "-m", "mlflow", "ui", "--backend-store-uri", uri, "--host", "127.0.0.1",
+                           "--port", str(port)], stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT,
+                          start_new_session=True)
+    try:
+        deadline = time.time() + DEPLOY_TIMEOUT_S
+        while True:
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                pass
+            assert ui.poll() is None and time.time() < deadline, "mlflow ui did not start"
+            time.sleep(0.5)
+        client = MlflowClient(tracking_uri=f"http://127.0.0.1:{port}")
+        train = client.search_runs([client.get_experiment_by_name("hgc-train").experiment_id])[0]
+        assert train.data.params["model.grouping"] == "msg"
+        steps = [m.step for m in client.get_metric_history(train.info.run_id, "train/total")]
+        assert len(steps) == 2 and steps[0] < steps[1]  # a curve: one point per epoch
+        assert "curves.png" in {a.path for a in client.list_artifacts(train.info.run_id)}
+        runs = client.search_runs([client.get_experiment_by_name("hgc-evaluate").experiment_id],
+                                  filter_string="params.method = 'hgc' and params.mode = 'approach'")
+        assert runs and all("success_rate" in r.data.metrics for r in runs)
+        pictures = {a.path for r in runs for a in client.list_artifacts(r.info.run_id, "pictures")}
+        assert any(p.endswith(".png") for p in pictures) and any(p.endswith(".glb") for p in pictures), pictures
+    finally:
+        os.killpg(ui.pid, signal.SIGTERM)
+        ui.wait(timeout=30)

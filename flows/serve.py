@@ -1,0 +1,143 @@
+"""Serve every flow as a Prefect deployment, on a local Prefect server (started if needed).
+
+    python -m flows.serve [--config conf/default.yaml] [--set key=value ...] [--data-dir data] [--port 4200]
+
+1. Uses the Prefect server at ``PREFECT_API_URL`` when one answers there, else starts one
+   in the background on 127.0.0.1 (``prefect server start --background``; stop it with
+   ``prefect server stop``) and points the active Prefect profile at it, so that
+   ``prefect deployment run`` in another shell finds it.
+2. Serves one deployment per flow, named after the config file (``conf/default.yaml`` ->
+   ``default``): ``hgc-pipeline/default`` (the main job), ``hgc-objects``, ``hgc-grasps``,
+   ``hgc-scenes``, ``hgc-train``, ``hgc-evaluate`` and ``hgc-clearing``. Their parameters
+   are the loaded config (typed: the UI shows a form and ``--param`` values are checked)
+   and the absolute data directory and tracking URI. It keeps running, executing the runs
+   it is sent, until interrupted (Ctrl-C).
+
+Then, in another shell: ``prefect deployment run 'hgc-pipeline/default' --watch``.
+The runner (``run.runner``: local or dask) is the one of the served config.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+from flows.cli import StageArgs, make_parser, run_main
+
+DEFAULT_PORT = 4200  # Prefect's own default
+SERVER_START_TIMEOUT_S = 180  # a first start migrates the server's database (about 20 s here)
+HEALTH_TIMEOUT_S = 2
+
+
+def healthy(api_url: str) -> bool:
+    """A Prefect server answers its health check at ``api_url``."""
+    try:
+        with urllib.request.urlopen(f"{api_url.rstrip('/')}/health", timeout=HEALTH_TIMEOUT_S) as r:
+            return r.status == 200
+    except OSError:
+        return False
+
+
+def ensure_server(port: int, log=print) -> str:
+    """The API URL of a live Prefect server: the one ``PREFECT_API_URL`` names, or a new local one."""
+    named = os.environ.get("PREFECT_API_URL")
+    if named:
+        if healthy(named):
+            log(f"Prefect server: using {named} (PREFECT_API_URL)")
+            return named
+        raise RuntimeError(f"PREFECT_API_URL={named} does not answer; start that server or unset PREFECT_API_URL "
+                           f"to let flows.serve start one on 127.0.0.1:{port}")
+    url = f"http://127.0.0.1:{port}/api"
+    if healthy(url):
+        log(f"Prefect server: using the one running at {url}")
+        return url
+    log(f"Prefect server: starting one at {url} (stop it with `prefect server stop`)")
+    r = subprocess.run([sys.executable, "-m", "prefect", "server", "start", "--host", "127.0.0.1", "--port",
+                        str(port), "--background"], capture_output=True, text=True)
+    deadline = time.time() + SERVER_START_TIMEOUT_S
+    while not healthy(url):
+        if time.time() > deadline:
+            tail = (r.stdout + r.stderr).strip().splitlines()[-1:] or ["no output"]
+            raise RuntimeError(f"the Prefect server did not answer at {url} within {SERVER_START_TIMEOUT_S} s "
+                               f"({tail[0]}); is port {port} taken? pass --port")
+        time.sleep(0.5)
+    return url
+
+
+def point_profile_at(api_url: str, log=print) -> None:
+    """Set ``PREFECT_API_URL`` in the active Prefect profile (for ``prefect deployment run``)."""
+    from prefect.settings import PREFECT_API_URL, load_current_profile
+
+    if load_current_profile().settings.get(PREFECT_API_URL) == api_url:
+        return
+    subprocess.run([sys.executable, "-m", "prefect", "config", "set", f"PREFECT_API_URL={api_url}"], check=True,
+                   capture_output=True)
+    log(f"Prefect profile: PREFECT_API_URL set to {api_url}")
+
+
+def deployment_name(config_path: str | None) -> str:
+    """``conf/smoke.yaml`` -> ``smoke``; the built-in defaults (no file) are ``default``."""
+    return Path(config_path).stem if config_path else "default"
+
+
+def build_deployments(args: StageArgs) -> list:
+    """One deployment per flow, with the loaded config and absolute paths as parameters."""
+    from flows.evaluate import clearing_flow, evaluate_flow
+    from flows.grasps import grasps_flow
+    from flows.objects import objects_flow
+    from flows.pipeline import pipeline_flow
+    from flows.runners import task_runner
+    from flows.scenes import scenes_flow
+    from flows.train import default_out, train_flow
+    from hgc.tracking import absolute_tracking_uri
+
+    cfg, name = args.config, deployment_name(args.config_path)
+    data = str(args.data_dir.resolve())
+    uri = absolute_tracking_uri(args.tracking_uri)
+    tags = ["hgc", name]
+    stage = {"cfg": cfg.to_dict(), "data_dir": data}
+    specs = [
+        (pipeline_flow, {**stage, "tracking_uri": uri}, "The main job: objects, grasps, scenes, train, evaluate"),
+        (objects_flow, {"cfg": cfg.to_dict()["objects"], "seed": cfg.run.seed, "data_dir": data},
+         "Build the object library"),
+        (grasps_flow.with_options(task_runner=task_runner(cfg)), {**stage, "split": "all"},
+         "Simulate single-object grasps in MuJoCo"),
+        (scenes_flow.with_options(task_runner=task_runner(cfg)), {**stage, "splits": ["train", "test"]},
+         "Cluttered scenes, depth views and labels"),
+        (train_flow, {**stage, "out": str(default_out(data)), "tracking_uri": uri}, "Train HGC-Net (MLflow run)"),
+        (evaluate_flow, {**stage, "method": "hgc", "tracking_uri": uri},
+         "Evaluate a method in MuJoCo on the test scenes (checkpoint: the shipped model unless given)"),
+        (clearing_flow, {**stage, "method": "hgc", "seed": cfg.run.seed, "tracking_uri": uri},
+         "Sequential table clearing"),
+    ]
+    return [f.to_deployment(name=name, parameters=params, description=text, tags=tags)
+            for f, params, text in specs]
+
+
+def main(args: StageArgs) -> None:
+    api = ensure_server(args.extra.port)
+    os.environ["PREFECT_API_URL"] = api  # before any Prefect client is made in this process
+    point_profile_at(api)
+    from prefect import serve
+
+    deployments = build_deployments(args)
+    name = deployment_name(args.config_path)
+    print(f"serving {len(deployments)} deployments named {name!r}; in another shell:\n"
+          f"  prefect deployment run 'hgc-pipeline/{name}' --watch\n"
+          f"  prefect deployment run 'hgc-grasps/{name}' --param data_dir=/other/data\n"
+          f"UI: {api.removesuffix('/api')}; Ctrl-C stops serving (the server keeps running)", flush=True)
+    serve(*deployments, print_starting_message=False)
+
+
+def build_parser():
+    p = make_parser("flows.serve", "Serve every flow as a Prefect deployment on a local Prefect server.")
+    p.add_argument("--port", type=int, default=DEFAULT_PORT, help="port of the local server to start or reuse")
+    return p
+
+
+if __name__ == "__main__":
+    raise SystemExit(run_main(main, build_parser()))
