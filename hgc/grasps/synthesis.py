@@ -14,7 +14,15 @@ from hgc.config import Config, GraspsConfig
 from hgc.geometry import matrix_to_quat
 from hgc.grasps.candidates import GraspCandidates, collision_free, sample_candidates
 from hgc.hand import Hand
-from hgc.io.grasps import finished_chunks, read_object_stats, remove_partial_writes, trials_table, write_trials
+from hgc.io.grasps import (
+    chunk_lock,
+    finished_chunks,
+    part_path,
+    read_object_stats,
+    remove_partial_writes,
+    trials_table,
+    write_trials,
+)
 from hgc.objects.collision import fcl_objects
 from hgc.objects.mjcf import object_mjcf
 from hgc.rng import make_rng
@@ -127,24 +135,45 @@ def synthesize_object(root, hand: Hand, record, cfg: GraspsConfig, seed: int,
                       log=print) -> dict:
     """Plan, simulate and store every chunk of one object's trials not yet on disk.
 
+    Each chunk is simulated and written under its lock (``hgc.io.grasps.chunk_lock``), so
+    two runs on one data directory share the chunks instead of both writing them: chunks
+    another writer holds are left for last, then waited for, and simulated here only when
+    that writer died before storing them.
+
     Returns the plan's counts plus ``success`` (successful trials written by this call).
     """
-    remove_partial_writes(root, record.object_id)
+    oid = record.object_id
+    remove_partial_writes(root, oid)
     plan = plan_trials(hand, record, cfg, seed)
     stats = {**plan.stats(), "chunks": plan.num_chunks}
-    done = finished_chunks(root, record.object_id)
-    world = make_world(hand, record)
-    wins = 0
-    for k in range(plan.num_chunks):
-        if k in done:
-            continue
+    world: GraspWorld | None = None  # made for the first chunk this call simulates
+
+    def store(k: int) -> int:
+        """Simulate and write chunk ``k`` unless it is on disk (hold its lock); successes written."""
+        nonlocal world
+        if part_path(root, oid, k).is_file():
+            return 0
+        if world is None:
+            world = make_world(hand, record)
         cands = plan.chunk(k)
         results = world.run_many(cands.palm_poses(), cands.type)
-        write_trials(root, record.object_id, k, trials_table(trial_columns(record.object_id, cands, results)), stats)
-        wins += sum(r.success for r in results)
-        log(f"{record.object_id}: chunk {k + 1}/{plan.num_chunks} ({len(cands)} trials, "
-            f"{sum(r.success for r in results)} held)")
-    return {**stats, "object_id": record.object_id, "success": wins}
+        write_trials(root, oid, k, trials_table(trial_columns(oid, cands, results)), stats)
+        held = sum(r.success for r in results)
+        log(f"{oid}: chunk {k + 1}/{plan.num_chunks} ({len(cands)} trials, {held} held)")
+        return held
+
+    wins, busy = 0, []
+    for k in range(plan.num_chunks):
+        with chunk_lock(root, oid, k, wait=False) as mine:
+            if mine:
+                wins += store(k)
+            else:
+                busy.append(k)
+    for k in busy:
+        with chunk_lock(root, oid, k, on_wait=lambda k=k: log(f"{oid}: chunk {k + 1}/{plan.num_chunks} is being "
+                                                              "written by another run; waiting")):
+            wins += store(k)
+    return {**stats, "object_id": oid, "success": wins}
 
 
 def synthesize_stored_object(root, object_id: str, cfg: Config) -> dict:

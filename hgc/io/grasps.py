@@ -2,10 +2,14 @@
 
 Layout under the data root::
 
-    grasps/object_id=<id>/part-<chunk:05d>.parquet
+    grasps/object_id=<id>/part-<chunk:05d>.parquet     one chunk of trials
+    grasps/object_id=<id>/.part-<chunk:05d>.lock       its writer's lock (``hgc.io.locks``)
 
-Each part is one chunk of trials of one object, written to a temporary name and renamed,
-so a part is either complete or absent: a killed run resumes by skipping existing parts.
+Each part is one chunk of trials of one object, written to a temporary name
+(``.tmp-part-<chunk:05d>-<random>.parquet``) and renamed, so a part is either complete or
+absent: a killed run resumes by skipping existing parts. A chunk's writer holds
+:func:`chunk_lock` from the "is it on disk?" check to the rename, so two runs on one data
+directory never compute or write the same chunk at once.
 Part metadata records the candidate counts of the whole object (before and after the FCL
 pre-filter), so summaries need no extra files.
 """
@@ -14,15 +18,22 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import uuid
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from hgc.io.locks import LOCK_SUFFIX, unit_lock
+
 GRASPS_DIR = "grasps"
 NUM_JOINTS = 20
+TMP_PREFIX = ".tmp-"
+TMP_PART = re.compile(r"^\.tmp-part-(\d{5,})-")  # a temporary part's chunk (older versions wrote .tmp-<random>)
 
 GRASP_SCHEMA = pa.schema([
     pa.field("object_id", pa.string()),
@@ -54,6 +65,13 @@ def part_path(root: str | Path, object_id: str, chunk: int) -> Path:
     return object_dir(root, object_id) / f"part-{chunk:05d}.parquet"
 
 
+def chunk_lock(root: str | Path, object_id: str, chunk: int, wait: bool = True,
+               on_wait: Callable[[], None] | None = None) -> AbstractContextManager[bool]:
+    """The lock of one chunk's writer (:func:`hgc.io.locks.unit_lock`): hold it from the
+    "is the part on disk?" check through :func:`write_trials`."""
+    return unit_lock(object_dir(root, object_id) / f".part-{chunk:05d}{LOCK_SUFFIX}", wait, on_wait)
+
+
 def fixed_list(values: np.ndarray, width: int, dtype) -> pa.FixedSizeListArray:
     """A fixed-size-list Arrow array of ``width`` from (K, width) values."""
     flat = pa.array(np.asarray(values, dtype=dtype).reshape(-1))
@@ -80,23 +98,39 @@ def trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
 
 
 def write_trials(root: str | Path, object_id: str, chunk: int, table: pa.Table, stats: dict) -> Path:
-    """Write one chunk of trials atomically (temporary file, then rename)."""
+    """Write one chunk of trials atomically (temporary file, then rename); hold :func:`chunk_lock`."""
     final = part_path(root, object_id, chunk)
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.parent / f".tmp-{uuid.uuid4().hex}.parquet"
+    tmp = final.parent / f"{TMP_PREFIX}part-{chunk:05d}-{uuid.uuid4().hex}.parquet"
     meta = {b"hgc_stats": json.dumps(stats, sort_keys=True).encode()}
-    pq.write_table(table.replace_schema_metadata(meta), tmp)
-    os.replace(tmp, final)
+    try:
+        pq.write_table(table.replace_schema_metadata(meta), tmp)
+        os.replace(tmp, final)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return final
 
 
 def remove_partial_writes(root: str | Path, object_id: str) -> int:
-    """Delete temporary files a killed writer left in the object's folder; returns how many."""
+    """Delete temporary files killed writers left in the object's folder; returns how many.
+
+    A chunk whose lock is held has a live writer (another run on the same data directory):
+    its temporary files are left alone.
+    """
     d = object_dir(root, object_id)
-    stale = list(d.glob(".tmp-*.parquet")) if d.is_dir() else []
-    for p in stale:
-        p.unlink(missing_ok=True)
-    return len(stale)
+    removed = 0
+    for p in sorted(d.glob(f"{TMP_PREFIX}*.parquet")) if d.is_dir() else []:
+        m = TMP_PART.match(p.name)
+        if m is None:  # written by a version without chunk locks
+            p.unlink(missing_ok=True)
+            removed += 1
+            continue
+        with chunk_lock(root, object_id, int(m.group(1)), wait=False) as held:
+            if held and p.exists():
+                p.unlink(missing_ok=True)
+                removed += 1
+    return removed
 
 
 def finished_chunks(root: str | Path, object_id: str) -> set[int]:

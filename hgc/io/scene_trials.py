@@ -19,7 +19,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from hgc.io.grasps import NUM_JOINTS, table_from_columns
-from hgc.io.scenes import SPLITS, split_dir
+from hgc.io.scenes import SPLITS, TMP_PREFIX, split_dir
 
 SCENE_TRIAL_SCHEMA = pa.schema([
     pa.field("scene_id", pa.string()),
@@ -50,12 +50,17 @@ def scene_trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
 
 
 def write_scene_trials(root: str | Path, split: str, batch: int, table: pa.Table) -> Path:
-    """Write the trials of one batch atomically (temporary file, then rename)."""
+    """Write the trials of one batch atomically (temporary file, then rename); hold the batch's
+    ``hgc.io.scenes.batch_lock``."""
     final = trials_path(root, split, batch)
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.parent / f".tmp-trials-{uuid.uuid4().hex}.parquet"
-    pq.write_table(table, tmp)
-    os.replace(tmp, final)
+    tmp = final.parent / f"{TMP_PREFIX}trials-{batch:05d}-{uuid.uuid4().hex}.parquet"
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, final)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return final
 
 

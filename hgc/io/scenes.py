@@ -5,10 +5,13 @@ Layout under the data root::
     scenes/<split>/batch-<k:05d>.zarr      Zarr v3 group: flat per-point arrays of all views of batch k
     scenes/<split>/batch-<k:05d>.parquet   one row per view (VIEW_SCHEMA); written last
 
-A batch has one writer (the task of that batch). The group is written into a temporary
-folder (``.tmp-batch-<k>-*``) and renamed into place, then the Parquet file is written the
-same way: the Parquet file marks the batch finished. A group without its Parquet file is
-an interrupted write; readers ignore it and :func:`write_scene_batch` replaces it.
+A batch has one writer at a time: the task of that batch holds :func:`batch_lock`
+(``scenes/<split>/.batch-<k:05d>.lock``, see ``hgc.io.locks``) from the "is it finished?"
+check through the writes, so a second run on the same data directory waits for the batch
+and then skips it. The group is written into a temporary folder (``.tmp-batch-<k>-*``) and
+renamed into place, then the Parquet file is written the same way: the Parquet file marks
+the batch finished. A group without its Parquet file is an interrupted write; readers
+ignore it and :func:`write_scene_batch` replaces it.
 
 Per-point arrays (M = points of all views of the batch; view ``j`` holds rows
 ``view_offsets[j]:view_offsets[j + 1]``), all in the world (table) frame:
@@ -28,10 +31,12 @@ Per-point arrays (M = points of all views of the batch; view ``j`` holds rows
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import tempfile
 import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,6 +44,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import zarr
+
+from hgc.io.locks import LOCK_SUFFIX, unit_lock
 
 SCENES_DIR = "scenes"
 SPLITS = ("train", "test")  # read in this order when a store covers all splits
@@ -49,6 +56,9 @@ QUAT_TOL = 1e-3  # allowed deviation of a stored quaternion's norm from 1 (float
 FORMAT = "hgc-scenes-1"  # group attribute, bumped when the layout changes
 TMP_PREFIX = ".tmp-"
 OLD_PREFIX = ".old-"
+# The batch an entry of a split folder belongs to: batch-<k>.zarr, .tmp-batch-<k>-*, .old-batch-<k>-*,
+# .tmp-trials-<k>-* (older versions wrote .tmp-trials-<random>, which matches nothing).
+BATCH_ENTRY = re.compile(r"^(?:\.tmp-|\.old-)?(?:batch|trials)-(\d{5,})[-.]")
 
 # per-point arrays, the schema of the Zarr group: name -> (shape after the point axis, dtype)
 POINT_ARRAYS: dict[str, tuple[tuple[int, ...], type]] = {
@@ -154,19 +164,45 @@ def finished_batches(root: str | Path, split: str) -> set[int]:
     return done
 
 
+def batch_lock(root: str | Path, split: str, batch: int, wait: bool = True,
+               on_wait: Callable[[], None] | None = None) -> AbstractContextManager[bool]:
+    """The lock of one batch's writer (:func:`hgc.io.locks.unit_lock`): hold it from the
+    "is the batch finished?" check through :func:`write_scene_batch`."""
+    return unit_lock(split_dir(root, split) / f".batch-{batch:05d}{LOCK_SUFFIX}", wait, on_wait)
+
+
+def _unfinished(path: Path) -> bool:
+    """A temporary entry, or a group without its Parquet file."""
+    if path.name.startswith((TMP_PREFIX, OLD_PREFIX)):
+        return True
+    return path.name.startswith("batch-") and path.suffix == ".zarr" and not path.with_suffix(".parquet").is_file()
+
+
 def remove_partial_writes(root: str | Path, split: str) -> int:
     """Delete temporary entries and groups without a Parquet file in ``split``; returns how many.
 
-    Only call this when no writer is active on the split.
+    A batch whose lock is held has a live writer (another run on the same data directory):
+    its entries are left alone. The others are checked again under their batch's lock.
     """
     folder = split_dir(root, split)
     if not folder.is_dir():
         return 0
-    stale = [p for p in folder.iterdir() if p.name.startswith((TMP_PREFIX, OLD_PREFIX))]
-    stale += [p for p in folder.glob("batch-*.zarr") if not p.with_suffix(".parquet").is_file()]
-    for p in stale:
+    by_batch: dict[int | None, list[Path]] = {}
+    for p in sorted(folder.iterdir()):
+        if _unfinished(p):
+            m = BATCH_ENTRY.match(p.name)
+            by_batch.setdefault(int(m.group(1)) if m else None, []).append(p)
+    legacy = by_batch.pop(None, [])  # no batch in the name: written by a version without batch locks
+    for p in legacy:
         _remove(p)
-    return len(stale)
+    removed = len(legacy)
+    for batch, paths in by_batch.items():
+        with batch_lock(root, split, batch, wait=False) as held:
+            stale = [p for p in paths if p.exists() and _unfinished(p)] if held else []
+            for p in stale:
+                _remove(p)
+        removed += len(stale)
+    return removed
 
 
 def _remove(path: Path) -> None:
@@ -255,6 +291,9 @@ def _rows(views: Sequence[SceneView], split: str, batch: int, offsets: np.ndarra
 def write_scene_batch(root: str | Path, split: str, batch: int, views: Sequence[SceneView],
                       chunk_points: int = CHUNK_POINTS) -> Path:
     """Write one batch of views atomically; an existing batch of that number is replaced.
+
+    Hold :func:`batch_lock` around the "is it finished?" check and this call when another run
+    may write to the same data directory.
 
     Args:
         root: data directory.

@@ -17,7 +17,7 @@ from hgc.config import Config, ScenesConfig
 from hgc.hand import Hand
 from hgc.io.grasps import grasp_object_ids
 from hgc.io.scene_trials import scene_trials_table, write_scene_trials
-from hgc.io.scenes import SceneView, write_scene_batch
+from hgc.io.scenes import SceneView, batch_lock, finished_batches, write_scene_batch
 from hgc.labels.broadcast import broadcast_labels, unlabelled
 from hgc.labels.scene_grasps import ObjectLabels, label_scene
 from hgc.objects import ObjectLibrary
@@ -177,21 +177,37 @@ def batch_scenes(split_total: int, per_batch: int, batch: int) -> range:
 def make_batch(root, hand: Hand, library: ObjectLibrary, split: str, batch: int, cfg: Config, log=print) -> dict:
     """Generate and store one batch of scenes (atomic: the batch is on disk whole or not at all).
 
+    Runs under the batch's lock (``hgc.io.scenes.batch_lock``): when another run on the same
+    data directory is writing the batch, waits for it, and skips a batch found finished.
+
     Returns counts for the summary: scenes, views, points, labelled points, positives per
-    type, and seconds per stage.
+    type, and seconds per stage (all zero for a batch another run stored).
     """
-    total = cfg.scenes.num_scenes(split)
-    views, times, trials = [], [], {}
-    for k in batch_scenes(total, cfg.scenes.scenes_per_batch, batch):
-        v, t, tr = make_scene_views(root, hand, library, split, k, cfg)
-        views += v
-        times.append(t)
-        for name, col in tr.items():
-            trials.setdefault(name, []).extend(col)
-        log(f"{split} scene {k + 1}/{total}: {len(v)} views, {sum(tr['success'])}/{len(tr['success'])} "
-            f"grasps lifted, {int(sum(x.graspable.sum() for x in v))} positive (point, type) labels")
-    write_scene_trials(root, split, batch, scene_trials_table(trials))
-    write_scene_batch(root, split, batch, views)
+    def waiting() -> None:
+        log(f"{split} batch {batch}: another run is writing it; waiting")
+
+    with batch_lock(root, split, batch, on_wait=waiting):
+        if batch in finished_batches(root, split):
+            log(f"{split} batch {batch}: already stored")
+            return batch_stats(split, batch, [], [], {})
+        total = cfg.scenes.num_scenes(split)
+        views, times, trials = [], [], {}
+        for k in batch_scenes(total, cfg.scenes.scenes_per_batch, batch):
+            v, t, tr = make_scene_views(root, hand, library, split, k, cfg)
+            views += v
+            times.append(t)
+            for name, col in tr.items():
+                trials.setdefault(name, []).extend(col)
+            log(f"{split} scene {k + 1}/{total}: {len(v)} views, {sum(tr['success'])}/{len(tr['success'])} "
+                f"grasps lifted, {int(sum(x.graspable.sum() for x in v))} positive (point, type) labels")
+        write_scene_trials(root, split, batch, scene_trials_table(trials))
+        write_scene_batch(root, split, batch, views)
+    return batch_stats(split, batch, views, times, trials)
+
+
+def batch_stats(split: str, batch: int, views: list[SceneView], times: list[SceneTimes],
+                trials: dict[str, list]) -> dict:
+    """The summary counts of :func:`make_batch` for the views, stage times and trial columns it made."""
     return {
         "split": split, "batch": batch, "scenes": len(times), "views": len(views),
         "points": int(sum(len(v.points) for v in views)),

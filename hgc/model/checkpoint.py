@@ -41,16 +41,30 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, codec: GraspCodec,
 
 
 def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
-    """Read a checkpoint; errors name the file and what to do."""
+    """Read a checkpoint; errors name the file and what to do.
+
+    Raises:
+        FileNotFoundError: no file at ``path`` (or a folder there).
+        PermissionError: the file cannot be opened for reading.
+        ValueError: a truncated, corrupt or foreign file.
+    """
     path = Path(path)
+    if path == SHIPPED_CHECKPOINT:
+        hint = "no model is shipped in this checkout; train one with `python -m flows.train` and pass its path"
+    else:
+        hint = ("train one with `python -m flows.train` (written to <data-dir>/models/hgc-net.pt, or --out), "
+                "or omit the path (no --checkpoint) for the shipped model")
+    if path.is_dir():
+        raise FileNotFoundError(f"{path}: is a folder, not a checkpoint file; {hint}")
     if not path.is_file():
-        hint = ("no model is shipped in this checkout; train one with `python -m flows.train` and pass its path"
-                if path == SHIPPED_CHECKPOINT else "train one with `python -m flows.train` (see --out)")
         raise FileNotFoundError(f"{path}: checkpoint not found; {hint}")
+    if not os.access(path, os.R_OK):
+        raise PermissionError(f"{path}: checkpoint is not readable by this user; check its permissions")
     try:
         ckpt = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unreadable file is reported the same way
-        raise ValueError(f"{path}: not a readable torch checkpoint ({type(e).__name__}: {e})") from e
+        raise ValueError(f"{path}: not a readable torch checkpoint (truncated or corrupt); copy it again or "
+                         f"train one with `python -m flows.train` ({type(e).__name__}: {e})") from e
     if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
         raise ValueError(f"{path}: not an HGC-Net checkpoint of format {FORMAT!r} "
                          f"(found {ckpt.get('format') if isinstance(ckpt, dict) else type(ckpt).__name__!r})")

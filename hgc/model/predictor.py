@@ -22,20 +22,23 @@ MIN_POINTS = 32  # a cloud needs at least this many points for the backbone's ne
 
 
 def check_cloud(points) -> np.ndarray:
-    """(N, 3) finite float cloud as float32, or a ValueError / TypeError saying what is wrong."""
+    """(N, 3) finite float cloud as float32, or a ValueError / TypeError naming ``points`` and what is wrong."""
     if isinstance(points, torch.Tensor):
         points = points.detach().cpu().numpy()
     try:
-        arr = np.asarray(points, dtype=np.float32)
+        with np.errstate(over="ignore"):  # values beyond float32 become inf: reported as not finite below
+            arr = np.asarray(points, dtype=np.float32)
     except (TypeError, ValueError) as e:
         raise TypeError(f"predict: points must be an (N, 3) array of numbers, got {type(points).__name__}") from e
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"predict: points must have shape (N, 3) in the world frame, got {arr.shape}")
     if len(arr) < MIN_POINTS:
-        raise ValueError(f"predict: the cloud has {len(arr)} points; at least {MIN_POINTS} are needed")
+        raise ValueError(f"predict: points has {len(arr)} rows; a cloud needs at least {MIN_POINTS} points "
+                         "(predictor.MIN_POINTS)")
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
-        raise ValueError(f"predict: {int(bad.sum())} of {len(arr)} points are NaN or infinite; drop them first")
+        raise ValueError(f"predict: points: {int(bad.sum())} of {len(arr)} rows are not finite (NaN or inf); "
+                         "drop them before predict, e.g. points[np.isfinite(points).all(1)]")
     return arr
 
 

@@ -56,6 +56,8 @@ MASS_TABLE_FIELDS = ("file", "mass", "density", "note")  # note: free text, igno
 # kg/m^3) or a wrong mesh scale, not a household object (foam packaging ~15, tungsten ~19300).
 MIN_DECLARED_DENSITY = 5.0
 MAX_DECLARED_DENSITY = 20000.0
+# What to do about a mesh file that cannot be used (ends the errors of :func:`load_mesh_file`).
+FIX_MESH = "re-export the file, or move it out of the import folder (objects.import_dirs)"
 
 
 class MeshImportError(ValueError):
@@ -167,18 +169,24 @@ def detect_units(longest: float, min_extent: float, max_extent: float) -> str | 
 
 
 def _read(path: Path) -> trimesh.Trimesh:
+    if path.is_file() and path.stat().st_size == 0:
+        raise MeshImportError(f"{path}: file is empty (0 bytes); {FIX_MESH}")
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as e:  # noqa: BLE001 - any loader failure is the file's fault
-        raise MeshImportError(f"{path}: cannot read mesh ({type(e).__name__}: {e})") from e
+        raise MeshImportError(f"{path}: cannot read mesh, corrupt or truncated; {FIX_MESH} "
+                              f"({type(e).__name__}: {e})") from e
     if not isinstance(loaded, trimesh.Trimesh):
-        raise MeshImportError(f"{path}: cannot read mesh (loader returned {type(loaded).__name__})")
+        raise MeshImportError(f"{path}: cannot read mesh (loader returned {type(loaded).__name__}); {FIX_MESH}")
     v = np.asarray(loaded.vertices, dtype=float)
     f = np.asarray(loaded.faces, dtype=np.int64)
     if len(v) == 0 or len(f) == 0:
-        raise MeshImportError(f"{path}: mesh has no faces (empty, or not a valid {path.suffix} file)")
-    if not np.isfinite(v).all():
-        raise MeshImportError(f"{path}: mesh has non-finite vertex coordinates")
+        raise MeshImportError(f"{path}: mesh has no faces (empty, truncated or not a valid {path.suffix} file); "
+                              f"{FIX_MESH}")
+    bad = ~np.isfinite(v).all(axis=1)
+    if bad.any():
+        raise MeshImportError(f"{path}: {int(bad.sum())} of {len(v)} vertices have non-finite coordinates; "
+                              f"{FIX_MESH}")
     return trimesh.Trimesh(v, f, process=True)  # process merges exactly duplicated vertices
 
 
@@ -232,14 +240,14 @@ def load_mesh_file(path: str | Path, units: str = "auto", min_extent: float = 0.
     mesh.apply_scale(UNIT_SCALES[unit])
     mesh = repair(mesh)
     if len(mesh.faces) == 0:
-        raise MeshImportError(f"{path}: no faces left after removing degenerate ones")
+        raise MeshImportError(f"{path}: no faces left after removing degenerate ones; {FIX_MESH}")
     warnings: list[str] = []
     watertight = bool(mesh.is_watertight and mesh.volume > 0)
     if not watertight:
         warnings.append(NOT_WATERTIGHT_WARNING)
         log.warning("%s: %s", path, NOT_WATERTIGHT_WARNING)
         if mesh.convex_hull.volume <= 0:
-            raise MeshImportError(f"{path}: mesh is flat (its convex hull has no volume)")
+            raise MeshImportError(f"{path}: mesh is flat (its convex hull has no volume); {FIX_MESH}")
     return ImportedMesh(mesh=mesh, watertight=watertight, units=unit, warnings=warnings)
 
 
