@@ -1,15 +1,12 @@
-"""``python -m flows.grasps`` end to end: contract, resume after a kill, skip when done."""
+"""``python -m flows.grasps`` end to end: contract, summary table, skip when done."""
 
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
 
 from hgc.config import load_config
@@ -32,24 +29,12 @@ def library(tmp_path_factory, repo_root):
     return root
 
 
-def test_killed_run_resumes_without_half_parts(repo_root, library):
-    proc = subprocess.Popen(_flow(repo_root, library), cwd=repo_root, env=dict(os.environ),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
-    base = library / GRASPS_DIR
-    deadline = time.time() + TIMEOUT_S
-    while time.time() < deadline and not list(base.glob("*/part-*.parquet")):
-        assert proc.poll() is None, proc.stdout.read().decode()[-2000:]
-        time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)  # the whole process group, mid-run
-    proc.wait()
-    parts = list(base.glob("*/part-*.parquet"))
-    assert parts, "no part written before the kill"
-    for p in parts:  # every part on disk is complete and readable
-        assert pq.read_table(p).num_rows > 0
-
+def test_flow_stores_every_object_then_skips(repo_root, library):
+    """A kill mid-run and the resume are tested in tests/flows/test_resume.py."""
     done = subprocess.run(_flow(repo_root, library), cwd=repo_root, env=dict(os.environ), capture_output=True,
                           text=True, timeout=TIMEOUT_S)
     assert done.returncode == 0, done.stderr[-3000:]
+    base = library / GRASPS_DIR
     lib = ObjectLibrary(library)
     assert grasp_object_ids(library) == lib.ids()
     assert not list(base.glob("*/.tmp-*"))
