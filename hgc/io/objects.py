@@ -31,6 +31,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import trimesh
 
+from hgc.io.locks import LOCK_SUFFIX, unit_lock
+
 OBJECTS_DIR = "objects"
 INDEX_FILE = "index.parquet"
 META_FILE = "meta.json"
@@ -198,18 +200,35 @@ def read_object(root: str | Path, object_id: str) -> tuple[trimesh.Trimesh, list
     return mesh, parts, meta
 
 
+def object_lock(root: str | Path, object_id: str, wait: bool = True):
+    """The one-writer lock of an object's folder (``hgc.io.locks.unit_lock``): hold it from
+    "is the object built?" through its build and :func:`write_object`."""
+    return unit_lock(objects_dir(root) / f".{object_id}{LOCK_SUFFIX}", wait=wait)
+
+
+def _temp_owner(name: str) -> str:
+    """The object id of a temporary folder ``.tmp-<id>-<random>`` / ``.old-<id>-<random>``."""
+    return name.removeprefix(TMP_PREFIX).removeprefix(OLD_PREFIX).rsplit("-", 1)[0]
+
+
 def remove_stale_temp(root: str | Path) -> int:
     """Delete temporary folders left by killed builds; returns how many were removed.
 
-    Only call this when no other build writes to the same library.
+    A folder whose object's lock is held belongs to a live build (another run on the same
+    library) and is left alone.
     """
     folder = objects_dir(root)
     if not folder.is_dir():
         return 0
-    stale = [p for p in folder.iterdir() if p.is_dir() and p.name.startswith((TMP_PREFIX, OLD_PREFIX))]
-    for p in stale:
-        shutil.rmtree(p, ignore_errors=True)
-    return len(stale)
+    removed = 0
+    for p in sorted(folder.iterdir()):
+        if not (p.is_dir() and p.name.startswith((TMP_PREFIX, OLD_PREFIX))):
+            continue
+        with object_lock(root, _temp_owner(p.name), wait=False) as free:
+            if free:
+                shutil.rmtree(p, ignore_errors=True)
+                removed += 1
+    return removed
 
 
 # --------------------------------------------------------------------------- index

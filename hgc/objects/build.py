@@ -22,7 +22,14 @@ import numpy as np
 import trimesh
 
 from hgc.config import Config, ObjectsConfig
-from hgc.io.objects import OBJ_DECIMALS, object_exists, read_object_meta, write_object, write_object_index
+from hgc.io.objects import (
+    OBJ_DECIMALS,
+    object_exists,
+    object_lock,
+    read_object_meta,
+    write_object,
+    write_object_index,
+)
 from hgc.objects.decompose import DecompositionError, cap_hull_vertices, decompose, is_nearly_convex
 from hgc.objects.families import make_family_shape
 from hgc.objects.importer import (
@@ -155,12 +162,21 @@ def build_object(spec: ObjectSpec, cfg: Config | ObjectsConfig) -> ObjectRecord:
     )
 
 
-def build_to_store(spec: ObjectSpec, cfg: Config | ObjectsConfig, root: str | Path) -> dict[str, Any]:
-    """Build one object and write its folder atomically; returns its metadata."""
-    record = build_object(spec, cfg)
-    meta = record.meta()
-    write_object(root, spec.object_id, record.mesh, record.convex_parts, meta)
-    return meta
+def build_to_store(spec: ObjectSpec, cfg: Config | ObjectsConfig, root: str | Path,
+                   replace: bool = False) -> dict[str, Any]:
+    """Build one object and write its folder atomically; returns its metadata.
+
+    Under the object's lock (:func:`hgc.io.objects.object_lock`): a second run building the
+    same library at once waits for it and reads the finished object instead of building it
+    again (``replace=True`` rebuilds a finished object).
+    """
+    with object_lock(root, spec.object_id):
+        if not replace and object_exists(root, spec.object_id):
+            return read_object_meta(root, spec.object_id)
+        record = build_object(spec, cfg)
+        meta = record.meta()
+        write_object(root, spec.object_id, record.mesh, record.convex_parts, meta)
+        return meta
 
 
 @dataclass
@@ -194,7 +210,7 @@ def build_library(cfg: Config | ObjectsConfig, root: str | Path, seed: int,
             out.metas.append(read_object_meta(root, spec.object_id))
             continue
         t = time.perf_counter()
-        meta = build_to_store(spec, cfg, root)
+        meta = build_to_store(spec, cfg, root, replace=not skip_existing)
         out.seconds_per_object[spec.object_id] = time.perf_counter() - t
         out.built.append(spec.object_id)
         out.metas.append(meta)

@@ -147,3 +147,28 @@ def test_second_scene_writer_waits_then_skips_a_stored_batch(tmp_path):
     assert finished_batches(tmp_path, "train") == {0}
     assert out["stats"]["views"] == 0 and out["stats"]["scenes"] == 0
     assert lines[-1].endswith("already stored")
+
+
+def test_second_object_builder_waits_then_reads_the_built_object(tmp_path):
+    from hgc.io.objects import object_lock, read_object_meta, remove_stale_temp, write_object
+    from hgc.objects import build_object, build_to_store, plan_library
+
+    cfg = load_config(None, SETTINGS).objects
+    spec = plan_library(cfg, seed=0)[0]
+    out = {}
+    with object_lock(tmp_path, spec.object_id):  # another run is building it
+        stale = tmp_path / "objects" / f".tmp-{spec.object_id}-live01"
+        stale.mkdir()
+        assert remove_stale_temp(tmp_path) == 0 and stale.exists(), "a live build's folder was removed"
+        worker = threading.Thread(target=lambda: out.setdefault("meta", build_to_store(spec, cfg, tmp_path)))
+        worker.start()
+        worker.join(0.5)
+        assert worker.is_alive(), "the second builder did not wait for the lock"
+        record = build_object(spec, cfg)  # what the lock holder builds and writes
+        first = record.meta()
+        write_object(tmp_path, spec.object_id, record.mesh, record.convex_parts, first)
+        mtime = (tmp_path / "objects" / spec.object_id / "meta.json").stat().st_mtime_ns
+    worker.join(WAIT_S)
+    assert out["meta"] == first == read_object_meta(tmp_path, spec.object_id)
+    assert (tmp_path / "objects" / spec.object_id / "meta.json").stat().st_mtime_ns == mtime, "built twice"
+    assert remove_stale_temp(tmp_path) == 1 and not stale.exists()

@@ -100,7 +100,7 @@ def test_rewrite_replaces_and_stale_temp_is_removed(tmp_path, library):
     (tmp_path / "objects" / ".tmp-ball_000-abc").mkdir()  # what a killed build leaves
     assert store.list_object_ids(tmp_path) == ["box_000"]
     assert store.remove_stale_temp(tmp_path) == 1
-    assert sorted(p.name for p in (tmp_path / "objects").iterdir()) == ["box_000"]
+    assert sorted(p.name for p in (tmp_path / "objects").iterdir() if not p.name.endswith(".lock")) == ["box_000"]
 
 
 def test_object_ids_must_be_folder_safe(tmp_path):
