@@ -72,3 +72,23 @@ def test_fixed_length_pairs_are_checked():
         load_config(None, ["scenes.camera_distance=[0.5, 0.9, 1.0]"])
     with pytest.raises(ConfigError, match=r"^scenes.drop_height"):
         load_config(None, ["scenes.drop_height=[0.3, 0.1]"])
+
+
+def test_configs_are_typed_models_with_the_same_errors():
+    """Pydantic models: a JSON round trip gives the same config, direct construction and
+    ``replace`` check like the loader, and the JSON schema (what Prefect's deployment form and
+    ``--param`` checks use) carries the types and choices."""
+    from hgc.config import Config, ObjectsConfig
+
+    cfg = load_config(None, ["scenes.layout=structured"])
+    assert Config.model_validate_json(cfg.model_dump_json()) == cfg and hash(cfg) == hash(cfg.replace())
+    with pytest.raises(ConfigError, match=r"^objects.num_objects: must be >= 0"):
+        ObjectsConfig(num_objects=-1)
+    with pytest.raises(ConfigError, match=r"^scenes.pile_extent: must be >= 0.05 m"):
+        cfg.scenes.replace(pile_extent=0.9)
+    with pytest.raises(ConfigError, match=r"^train.epochs: input should be a valid integer"):
+        load_config(None, ["train.epochs=[1]"])
+    schema = Config.model_json_schema()["$defs"]
+    assert schema["ObjectsConfig"]["properties"]["decomposition"]["enum"] == ["coacd", "vhacd", "hull"]
+    pair = schema["ScenesConfig"]["properties"]["camera_distance"]
+    assert pair["minItems"] == pair["maxItems"] == 2 and schema["RunConfig"]["additionalProperties"] is False
