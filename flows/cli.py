@@ -2,6 +2,8 @@
 
 Options common to all stages: ``--config``, ``--set key=value`` (repeatable),
 ``--data-dir`` and ``--tracking-uri``. A failure exits non-zero with a one-line reason.
+``--data-dir`` is a local path or an fsspec URL (``hgc.io.location``): the flows get the
+URL as given, the rest of a stage's command line uses its local folder.
 """
 
 from __future__ import annotations
@@ -14,21 +16,26 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from hgc.config import Config, ConfigError, load_config
-from hgc.tracking import DEFAULT_TRACKING_URI
+from hgc.config import DEFAULT_TRACKING_URI, Config, ConfigError, load_config
+from hgc.io.location import DataLocation
 
 DEFAULT_DATA_DIR = "data"
 
 
 @dataclass(frozen=True)
 class StageArgs:
-    """What a stage's flow receives from the command line."""
+    """What a stage's flow receives from the command line.
+
+    ``data_dir`` is the local folder of ``--data-dir`` (for a remote URL: its mirror,
+    ``hgc.io.location``); ``data_url`` is ``--data-dir`` as given, what the flows take.
+    """
 
     config: Config
     config_path: str | None
     data_dir: Path
     tracking_uri: str
     extra: argparse.Namespace
+    data_url: str = DEFAULT_DATA_DIR
 
 
 def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
@@ -36,7 +43,8 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
     p.add_argument("--config", default=None, help="YAML config (default: built-in defaults = conf/default.yaml)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="dotted override, e.g. --set objects.num_objects=12 (repeatable)")
-    p.add_argument("--data-dir", default=DEFAULT_DATA_DIR, help="root of every store (default: data/)")
+    p.add_argument("--data-dir", default=DEFAULT_DATA_DIR,
+                   help="root of every store: a path or an fsspec URL, e.g. s3://bucket/prefix (default: data/)")
     p.add_argument("--tracking-uri", default=DEFAULT_TRACKING_URI, help="MLflow tracking URI")
     return p
 
@@ -44,8 +52,8 @@ def make_parser(prog: str, description: str) -> argparse.ArgumentParser:
 def parse_stage_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None = None) -> StageArgs:
     ns = parser.parse_args(argv)
     cfg = load_config(ns.config, ns.overrides)
-    return StageArgs(config=cfg, config_path=ns.config, data_dir=Path(ns.data_dir),
-                     tracking_uri=ns.tracking_uri, extra=ns)
+    return StageArgs(config=cfg, config_path=ns.config, data_dir=DataLocation.of(ns.data_dir).local,
+                     tracking_uri=ns.tracking_uri, extra=ns, data_url=ns.data_dir)
 
 
 def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParser,

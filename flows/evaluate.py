@@ -34,16 +34,21 @@ from pathlib import Path
 
 from prefect import flow, task
 
+from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from hgc.config import Config
+from hgc.eval.benchmark import BENCHMARKS_DIR
 from hgc.eval.protocol import MODES, evaluate_views, summarize
 from hgc.hand import load_hand
 from hgc.io import SceneStore
+from hgc.io.objects import OBJECTS_DIR
+from hgc.io.scenes import SCENES_DIR
 from hgc.objects import ObjectLibrary
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model
 
 EXPERIMENT = "hgc-evaluate"
 METHODS = ("hgc", "graspit", "oracle", "random")
+READS = (OBJECTS_DIR, f"{SCENES_DIR}/test", BENCHMARKS_DIR)  # what an evaluation reads of the data directory
 
 
 def evaluation_scenes(cfg: Config, data_dir: str, scenes: int | None, seed: int | None,
@@ -162,9 +167,11 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
                   pictures_dir: str | None = None) -> dict:
     scenes = scene_count(cfg, scenes)
     pictures_dir = pictures_dir or tempfile.mkdtemp(prefix="hgc-pictures-")
-    scene_root, library_root = evaluation_scenes(cfg, data_dir, scenes, seed, objects_dir)
+    location = storage.pulled(data_dir, *READS)  # a remote data_dir: work on its local mirror
+    scene_root, library_root = evaluation_scenes(cfg, str(location.local), scenes, seed, objects_dir)
     method_seed = cfg.run.seed if seed is None else seed
     out = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export, pictures_dir)
+    storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
     out["scene_root"] = scene_root
     params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"], "views": out["views"],
               "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "", "mode": cfg.evaluate.mode,
@@ -177,7 +184,8 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
 @flow(name="hgc-clearing")
 def clearing_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
                   seed: int = 0, tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
-    out = clearing_task(cfg, data_dir, method, checkpoint, seed)
+    location = storage.pulled(data_dir, OBJECTS_DIR)  # a remote data_dir: work on its local mirror
+    out = clearing_task(cfg, str(location.local), method, checkpoint, seed)
     params = {"method": method, "checkpoint": checkpoint or "shipped", "seed": seed, "data.dir": data_dir,
               "mode": "clearing", "evaluate": cfg.to_dict()["evaluate"]}
     out["mlflow_run_id"] = _track(tracking_uri, method, params, out, [])
@@ -226,6 +234,7 @@ def main(args: StageArgs) -> None:
         cfg = cfg.replace(evaluate=cfg.evaluate.replace(mode=x.mode))
     if x.objects_dir and not Path(x.objects_dir).is_dir():
         raise FileNotFoundError(f"--objects-dir {x.objects_dir}: not a folder of meshes (.obj/.stl/.ply)")
+    storage.pulled(args.data_url, *READS)  # a remote --data-dir: into its mirror, for the checks below
     if x.objects_dir is None and x.seed is None and not x.clearing:
         # fail before the flow when there is nothing to evaluate
         evaluation_views(str(args.data_dir), scene_count(cfg, x.scenes))
@@ -234,12 +243,12 @@ def main(args: StageArgs) -> None:
         checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
     if x.clearing:
         seed = cfg.run.seed if x.seed is None else x.seed
-        out = clearing_flow(cfg, str(args.data_dir), x.method, checkpoint, seed, args.tracking_uri)
+        out = clearing_flow(cfg, args.data_url, x.method, checkpoint, seed, args.tracking_uri)
         print(clearing_table(out))
     else:
         export = str(Path(x.out).with_suffix(".npz")) if x.out else None
         pictures = str(Path(x.out).with_name(f"{Path(x.out).stem}-pictures")) if x.out else None
-        out = evaluate_flow(cfg, str(args.data_dir), x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
+        out = evaluate_flow(cfg, args.data_url, x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
                             args.tracking_uri, pictures)
         print(table(out))
     if x.out:

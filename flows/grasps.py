@@ -16,6 +16,7 @@ import time
 from prefect import flow, get_run_logger, task
 from prefect.artifacts import create_markdown_artifact
 
+from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.runners import placement, task_runner, unit_workers
 from hgc import parallel
@@ -23,6 +24,8 @@ from hgc.config import Config
 from hgc.grasps.summary import format_table, markdown_table, success_table
 from hgc.grasps.synthesis import object_finished, synthesize_stored_object
 from hgc.hand import load_hand
+from hgc.io.grasps import GRASPS_DIR, object_dir
+from hgc.io.objects import OBJECTS_DIR
 from hgc.objects import ObjectLibrary
 
 
@@ -36,6 +39,8 @@ def synthesize_task(data_dir: str, object_id: str, cfg: Config) -> dict:
 def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict:
     """Simulate grasps for every object of ``split`` ("train", "test" or "all")."""
     logger = get_run_logger()
+    location = storage.pulled(data_dir, OBJECTS_DIR, GRASPS_DIR)  # a remote data_dir: work on its local mirror
+    data_dir = str(location.local)
     library = ObjectLibrary(data_dir)
     ids = library.ids(None if split == "all" else split)
     todo = [oid for oid in ids if not object_finished(data_dir, oid)]
@@ -44,8 +49,10 @@ def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict
     futures = [synthesize_task.submit(data_dir, oid, cfg) for oid in todo]
     for k, f in enumerate(futures, 1):
         r = f.result()
+        storage.push(location, object_dir(data_dir, r["object_id"]))
         logger.info(f"[{k}/{len(todo)}] {r['object_id']}: {r['simulated']} trials "
                     f"({r['colliding']} of {r['candidates']} candidates dropped by FCL)")
+    storage.push(location, location.local / GRASPS_DIR)  # objects finished by a run killed before its push
     hand = load_hand(cfg.hand.name)
     rows = success_table(data_dir, ids, hand.type_names)
     columns = ["object_id", "trials", "colliding", "success", *hand.type_names]
@@ -57,9 +64,9 @@ def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict
 
 
 def main(args: StageArgs) -> None:
-    ObjectLibrary(args.data_dir)  # fail before the flow starts if there is no library
+    ObjectLibrary(storage.pulled(args.data_url, OBJECTS_DIR).local)  # fail before the flow if there is no library
     runner = task_runner(args.config)
-    out = grasps_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), args.extra.split)
+    out = grasps_flow.with_options(task_runner=runner)(args.config, args.data_url, args.extra.split)
     print(out["table"])
     print(f"grasps: {out['objects']} objects, {out['simulated']} simulated now, {out['skipped']} already done, "
           f"{out['seconds']:.1f} s")

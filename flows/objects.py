@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 from prefect import flow, get_run_logger, task
 from prefect.cache_policies import NONE
 from prefect.futures import as_completed
 from prefect.task_runners import ThreadPoolTaskRunner
 
+from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from hgc.config import ObjectsConfig
-from hgc.io import object_exists, read_object_meta, remove_stale_temp, write_object_index
+from hgc.io import object_exists, objects_dir, read_object_meta, remove_stale_temp, write_object_index
+from hgc.io.objects import OBJECTS_DIR
 from hgc.objects import MeshImportError, ObjectSpec, build_to_store, plan_library
 from hgc.objects.summary import summary_table
 
@@ -45,6 +46,8 @@ def objects_flow(cfg: ObjectsConfig, seed: int, data_dir: str) -> str:
     """Plan, build the missing objects in parallel, rebuild the index; returns the summary."""
     logger = get_run_logger()
     t0 = time.perf_counter()
+    location = storage.pulled(data_dir, OBJECTS_DIR)  # a remote data_dir: work on its local mirror
+    data_dir = str(location.local)
     removed = remove_stale_temp(data_dir)
     if removed:
         logger.info("removed %d unfinished object folders from an interrupted run", removed)
@@ -65,6 +68,7 @@ def objects_flow(cfg: ObjectsConfig, seed: int, data_dir: str) -> str:
         logger.info("%d/%d %s (%s, %d parts, %.3f kg)", k, len(todo), spec.object_id, meta["family"],
                     meta["num_parts"], meta["mass"])
     write_object_index(data_dir)
+    storage.push(location, objects_dir(data_dir))
     if failures:
         oid, err = failures[0]
         raise RuntimeError(f"{len(failures)} of {len(todo)} objects failed; first {oid}: {err}")
@@ -75,9 +79,8 @@ def objects_flow(cfg: ObjectsConfig, seed: int, data_dir: str) -> str:
 def main(args: StageArgs) -> None:
     cfg = args.config
     runner = ThreadPoolTaskRunner(max_workers=cfg.run.workers)
-    data_dir = str(Path(args.data_dir))
-    summary = objects_flow.with_options(task_runner=runner)(cfg.objects, cfg.run.seed, data_dir)
-    print(f"object library in {Path(data_dir) / 'objects'}")
+    summary = objects_flow.with_options(task_runner=runner)(cfg.objects, cfg.run.seed, args.data_url)
+    print(f"object library in {objects_dir(args.data_dir)}")
     print(summary)
 
 

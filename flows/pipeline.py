@@ -22,13 +22,14 @@ from prefect import flow, get_run_logger
 from prefect.artifacts import create_markdown_artifact
 from prefect.task_runners import ThreadPoolTaskRunner
 
+from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.evaluate import evaluate_flow, write_results
 from flows.grasps import grasps_flow
 from flows.objects import objects_flow
 from flows.runners import task_runner
 from flows.scenes import scenes_flow
-from flows.train import default_out, train_flow
+from flows.train import MODELS_DIR, default_out, train_flow
 from hgc.config import Config, config_from_dict
 from hgc.model.checkpoint import load_checkpoint
 from hgc.objects import ObjectLibrary
@@ -38,11 +39,12 @@ from hgc.train.loop import last_path_for
 # Settings that change where or how fast a stage runs, never what it makes: a checkpoint or
 # an evaluation made with other values of these is still reused.
 RUN_ONLY_SETTINGS = ("workers", "runner", "dask_address")
+EVAL_DIR = "eval"  # under the data directory: the main job's evaluation
 
 
 def results_path(data_dir: str | Path) -> Path:
     """Where the main job keeps its evaluation of the trained model."""
-    return Path(data_dir) / "eval" / "hgc-net.json"
+    return Path(data_dir) / EVAL_DIR / "hgc-net.json"
 
 
 def made_by(cfg: Config) -> dict:
@@ -145,6 +147,9 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
     """objects -> grasps -> scenes -> train -> evaluate; returns each stage's output and the summary."""
     logger = get_run_logger()
     stages: dict[str, dict] = {}
+    # The stage flows take data_dir as given (pulling and pushing a remote one); this flow reads the mirror.
+    location = storage.pulled(data_dir, MODELS_DIR, EVAL_DIR)
+    local = str(location.local)
 
     def stage(name: str, status: str, start: float, figures: str) -> None:
         stages[name] = {"status": status, "seconds": time.perf_counter() - start, "figures": figures}
@@ -153,7 +158,7 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
     t = time.perf_counter()
     objects = objects_flow.with_options(task_runner=ThreadPoolTaskRunner(max_workers=cfg.run.workers))(
         cfg.objects, cfg.run.seed, data_dir)
-    library = ObjectLibrary(data_dir)
+    library = ObjectLibrary(local)
     stage("objects", "done", t, f"{len(library.ids('train'))} train + {len(library.ids('test'))} test objects")
 
     t = time.perf_counter()
@@ -165,8 +170,8 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
     stage("scenes", "done" if scenes["batches"] else "reused", t, _scene_figures(scenes))
 
     t = time.perf_counter()
-    finished, resume = training_state(cfg, data_dir)
-    checkpoint = default_out(data_dir)
+    finished, resume = training_state(cfg, local)
+    checkpoint = default_out(local)
     trained: dict = {}
     if finished:
         stage("train", "reused", t, f"{checkpoint} holds a finished training of these settings")
@@ -177,13 +182,13 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
         stage("train", "resumed" if resume else "done", t, _train_figures(trained))
 
     t = time.perf_counter()
-    evaluation = stored_evaluation(cfg, data_dir, checkpoint)
+    evaluation = stored_evaluation(cfg, local, checkpoint)
     if evaluation is None:
         evaluation = evaluate_flow(cfg, data_dir, "hgc", str(checkpoint), None, None, None,
-                                   str(results_path(data_dir).with_suffix(".npz")), tracking_uri,
-                                   str(results_path(data_dir).parent / "pictures"))
+                                   str(results_path(local).with_suffix(".npz")), tracking_uri,
+                                   str(results_path(local).parent / "pictures"))
         evaluation["made_by"] = {"checkpoint_sha256": file_digest(checkpoint), "config": made_by(cfg)}
-        write_results(evaluation, results_path(data_dir))
+        storage.push(location, write_results(evaluation, results_path(local)))
         stage("evaluate", "done", t, _eval_figures(evaluation))
     else:
         stage("evaluate", "reused", t, _eval_figures(evaluation))
@@ -200,7 +205,7 @@ def main(args: StageArgs) -> None:
     from flows.train import summary as train_summary
     from hgc.hand import load_hand
 
-    out = pipeline_flow(args.config, str(args.data_dir), args.tracking_uri)
+    out = pipeline_flow(args.config, args.data_url, args.tracking_uri)
     print(out["objects"])
     print(out["grasps"]["table"])
     print(summary(out["scenes"], load_hand(args.config.hand.name).type_names))

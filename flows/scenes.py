@@ -14,12 +14,16 @@ import time
 
 from prefect import flow, get_run_logger, task
 
+from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.runners import placement, task_runner, unit_workers
 from hgc import parallel
 from hgc.config import Config
 from hgc.hand import load_hand
-from hgc.io.scenes import finished_batches, remove_partial_writes
+from hgc.io.grasps import GRASPS_DIR
+from hgc.io.objects import OBJECTS_DIR
+from hgc.io.scene_trials import trials_path
+from hgc.io.scenes import SCENES_DIR, batch_paths, finished_batches, remove_partial_writes
 from hgc.labels.views import make_stored_batch, scene_object_pool
 from hgc.objects import ObjectLibrary
 
@@ -34,6 +38,8 @@ def batch_task(data_dir: str, split: str, batch: int, cfg: Config) -> dict:
 def scenes_flow(cfg: Config, data_dir: str = "data", splits: tuple[str, ...] = ("train", "test")) -> dict:
     logger = get_run_logger()
     start = time.perf_counter()
+    location = storage.pulled(data_dir, OBJECTS_DIR, GRASPS_DIR, SCENES_DIR)  # a remote data_dir: its local mirror
+    data_dir = str(location.local)
     futures, skipped = [], 0
     for split in splits:
         total, n_batches = cfg.scenes.num_scenes(split), cfg.scenes.num_batches(split)
@@ -46,7 +52,10 @@ def scenes_flow(cfg: Config, data_dir: str = "data", splits: tuple[str, ...] = (
     stats = []
     for k, f in enumerate(futures, 1):
         stats.append(f.result())
+        split, batch = stats[-1]["split"], stats[-1]["batch"]
+        storage.push(location, *batch_paths(data_dir, split, batch), trials_path(data_dir, split, batch))
         logger.info(f"[{k}/{len(futures)}] batch {stats[-1]['split']}-{stats[-1]['batch']} stored")
+    storage.push(location, location.local / SCENES_DIR)  # batches finished by a run killed before its push
     return {"batches": stats, "skipped": skipped, "seconds": time.perf_counter() - start}
 
 
@@ -68,11 +77,12 @@ def summary(out: dict, type_names: list[str]) -> str:
 
 def main(args: StageArgs) -> None:
     splits = ("train", "test") if args.extra.split == "all" else (args.extra.split,)
+    storage.pulled(args.data_url, OBJECTS_DIR, GRASPS_DIR)
     library = ObjectLibrary(args.data_dir)  # fail before the flow starts if inputs are missing
     for s in splits:
         scene_object_pool(args.data_dir, library, s)
     runner = task_runner(args.config)
-    out = scenes_flow.with_options(task_runner=runner)(args.config, str(args.data_dir), splits)
+    out = scenes_flow.with_options(task_runner=runner)(args.config, args.data_url, splits)
     print(summary(out, load_hand(args.config.hand.name).type_names))
 
 

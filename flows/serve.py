@@ -92,11 +92,14 @@ def build_deployments(args: StageArgs) -> list:
     from flows.pipeline import pipeline_flow
     from flows.runners import task_runner
     from flows.scenes import scenes_flow
-    from flows.train import default_out, train_flow
+    from flows.train import train_flow
+    from hgc.io.location import DataLocation
     from hgc.tracking import absolute_tracking_uri
 
     cfg, name = args.config, deployment_name(args.config_path)
-    data = str(args.data_dir.resolve())
+    # a local folder as an absolute path (the runs' working folder may differ); a remote URL as given
+    remote = DataLocation.of(args.data_url).remote
+    data = remote or str(args.data_dir.resolve())
     uri = absolute_tracking_uri(args.tracking_uri)
     tags = ["hgc", name]
     stage = {"cfg": cfg.to_dict(), "data_dir": data}
@@ -108,7 +111,7 @@ def build_deployments(args: StageArgs) -> list:
          "Simulate single-object grasps in MuJoCo"),
         (scenes_flow.with_options(task_runner=task_runner(cfg)), {**stage, "splits": ["train", "test"]},
          "Cluttered scenes, depth views and labels"),
-        (train_flow, {**stage, "out": str(default_out(data)), "tracking_uri": uri}, "Train HGC-Net (MLflow run)"),
+        (train_flow, {**stage, "tracking_uri": uri}, "Train HGC-Net (MLflow run; <data_dir>/models/hgc-net.pt)"),
         (evaluate_flow, {**stage, "method": "hgc", "tracking_uri": uri},
          "Evaluate a method in MuJoCo on the test scenes (checkpoint: the shipped model unless given)"),
         (clearing_flow, {**stage, "method": "hgc", "seed": cfg.run.seed, "tracking_uri": uri},

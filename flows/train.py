@@ -11,15 +11,19 @@ objects). ``--resume`` continues a killed run from its last checkpoint, in the s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from prefect import flow, task
 
+from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from hgc.config import Config
 from hgc.grasps.encoding import GraspCodec
 from hgc.hand import load_hand
 from hgc.io import SceneStore
+from hgc.io.location import DataLocation
+from hgc.io.scenes import SCENES_DIR
 from hgc.model.checkpoint import load_checkpoint, model_from_checkpoint
 from hgc.model.losses import LossWeights
 from hgc.model.predictor import resolve_device
@@ -32,10 +36,11 @@ from hgc.train.validation import validate
 EXPERIMENT = "hgc-train"
 MODEL_NAME = "hgc-net"  # registered model name of the best checkpoint
 CURVE_KEYS = ["train/total", "val/loss/total", "val/ap", "val/approach_error_deg", "val/joint_mae_rad"]
+MODELS_DIR = "models"  # under the data directory: the default checkpoints
 
 
 def default_out(data_dir: str | Path) -> Path:
-    return Path(data_dir) / "models" / "hgc-net.pt"
+    return Path(data_dir) / MODELS_DIR / "hgc-net.pt"
 
 
 def novel_object_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_names: list[str]) -> dict[str, float]:
@@ -52,8 +57,8 @@ def novel_object_metrics(cfg: Config, data_dir: str, checkpoint: Path, type_name
 
 
 def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: str | None,
-                 world: World) -> dict:
-    """Train (every process), track (main process only)."""
+                 world: World, on_saved: Callable[[Path], object] | None = None) -> dict:
+    """Train (every process), track (main process only); ``on_saved(path)`` after each checkpoint write."""
     store = train_store(data_dir)
     hand = load_hand(cfg.hand.name)
     codec = GraspCodec.from_hand(hand)
@@ -61,10 +66,15 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume
 
     def fit(tracker: Tracker | None) -> TrainResult:
         log = (lambda m, epoch: tracker.log_metrics(m, step=epoch)) if tracker else None
-        on_ckpt = (lambda p, kind: tracker.log_artifact(p, f"checkpoints/{kind}")) if tracker else None
+
+        def on_ckpt(p: Path, kind: str) -> None:
+            tracker.log_artifact(p, f"checkpoints/{kind}")
+            if on_saved:
+                on_saved(p)
+
         extra = {"mlflow_run_id": tracker.run_id} if tracker else {}
-        return train(cfg, store, out, hand.type_names, codec, log=log, on_checkpoint=on_ckpt, resume=resume,
-                     progress=True, extra_state=extra)
+        return train(cfg, store, out, hand.type_names, codec, log=log, on_checkpoint=on_ckpt if tracker else None,
+                     resume=resume, progress=True, extra_state=extra)
 
     if not world.is_main:
         fit(None)
@@ -85,14 +95,21 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume
 
 
 @task(task_run_name="train-hgc-net")
-def train_task(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: str | None) -> dict:
-    return run_training(cfg, data_dir, out, tracking_uri, resume, World())
+def train_task(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: str | None,
+               data_url: str | None = None) -> dict:
+    """``data_url``: the data directory's URL, to push each checkpoint written under its local folder."""
+    location = DataLocation.of(data_url or data_dir)
+    return run_training(cfg, data_dir, out, tracking_uri, resume, World(), lambda p: storage.push(location, p))
 
 
 @flow(name="hgc-train")
 def train_flow(cfg: Config, data_dir: str = "data", out: str | None = None,
                tracking_uri: str = DEFAULT_TRACKING_URI, resume: str | None = None) -> dict:
-    return train_task(cfg, data_dir, out or str(default_out(data_dir)), tracking_uri, resume)
+    location = storage.pulled(data_dir, SCENES_DIR, MODELS_DIR)  # a remote data_dir: work on its local mirror
+    out = out or str(default_out(location.local))
+    result = train_task(cfg, str(location.local), out, tracking_uri, resume, data_dir)
+    storage.push(location, Path(out).parent)
+    return result
 
 
 def summary(out: dict) -> str:
@@ -120,6 +137,7 @@ def train_store(data_dir: str | Path) -> SceneStore:
 
 
 def main(args: StageArgs) -> None:
+    location = storage.pulled(args.data_url, SCENES_DIR, MODELS_DIR)  # a remote --data-dir: into its mirror
     train_store(args.data_dir)  # fail before the flow starts when there is nothing to train on
     out = args.extra.out or str(default_out(args.data_dir))
     resume = args.extra.resume
@@ -127,9 +145,12 @@ def main(args: StageArgs) -> None:
         resume = str(last_path_for(Path(out)))
     world = world_of_env()
     if world.distributed:  # every torchrun process trains; Prefect would make one flow run per process
-        result = run_training(args.config, str(args.data_dir), out, args.tracking_uri, resume, world)
+        result = run_training(args.config, str(args.data_dir), out, args.tracking_uri, resume, world,
+                              lambda p: storage.push(location, p))
+        if world.is_main:
+            storage.push(location, Path(out).parent)
     else:
-        result = train_flow(args.config, str(args.data_dir), out, args.tracking_uri, resume)
+        result = train_flow(args.config, args.data_url, out, args.tracking_uri, resume)
     if result:
         print(summary(result))
 

@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 __all__ = [
     "ConfigError",
+    "DEFAULT_TRACKING_URI",
     "RunConfig",
     "HandConfig",
     "ObjectsConfig",
@@ -34,6 +35,11 @@ __all__ = [
     "config_from_dict",
     "apply_override",
 ]
+
+
+# The MLflow store every flow tracks to unless --tracking-uri says otherwise (hgc.tracking
+# talks to it). Here, not in hgc.tracking, so that naming it does not import mlflow (~1.5 s).
+DEFAULT_TRACKING_URI = "sqlite:///mlruns/mlflow.db"
 
 
 class ConfigError(ValueError):

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel
 
+from hgc.config import DEFAULT_TRACKING_URI
+
 # Read by MLflow at call time; set before import so that our own calls stay quiet:
 # no "View run at" lines (printed for HTTP servers) and no tqdm bars when downloading.
 os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")
@@ -43,7 +45,6 @@ if TYPE_CHECKING:
 for _name in ("mlflow.store.db.utils", "alembic"):
     logging.getLogger(_name).setLevel(logging.WARNING)
 
-DEFAULT_TRACKING_URI = "sqlite:///mlruns/mlflow.db"
 ARTIFACTS_DIR = "artifacts"  # artifact root of new experiments, next to the sqlite file
 _BAD_KEY_CHARS = re.compile(r"[^A-Za-z0-9_\-./ ]")  # MLflow's portable key alphabet
 _ALREADY_EXISTS = ("RESOURCE_ALREADY_EXISTS", "ALREADY_EXISTS")
