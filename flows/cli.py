@@ -9,6 +9,7 @@ URL as given, the rest of a stage's command line uses its local folder.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import traceback
@@ -56,12 +57,31 @@ def parse_stage_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None
                      tracking_uri=ns.tracking_uri, extra=ns, data_url=ns.data_dir)
 
 
+class _WithoutTraceback(logging.Filter):
+    """Print a log record's message but not its traceback (the record sent to the API keeps it)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        record.exc_info, record.exc_text = None, None
+        return True
+
+
+def quiet_console_tracebacks() -> None:
+    """Prefect's console handlers stop printing tracebacks: a failure reads as its message lines."""
+    for handler in logging.getLogger().handlers + logging.getLogger("prefect").handlers:
+        if isinstance(handler, logging.StreamHandler) and not any(
+                isinstance(f, _WithoutTraceback) for f in handler.filters):
+            handler.addFilter(_WithoutTraceback())
+
+
 def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParser,
              argv: Sequence[str] | None = None) -> int:
     """Parse, run ``main`` and turn any failure into one line on stderr and exit code 1.
 
-    Set ``HGC_TRACEBACK=1`` to see the full traceback.
+    Set ``HGC_TRACEBACK=1`` to see the full traceback (also in Prefect's console log lines,
+    which otherwise show a failed task's or flow's message without it; the Prefect UI keeps it).
     """
+    if not os.environ.get("HGC_TRACEBACK"):
+        quiet_console_tracebacks()
     try:
         args = parse_stage_args(parser, argv)
         main(args)

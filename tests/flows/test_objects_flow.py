@@ -40,3 +40,18 @@ def test_bad_override_fails_with_one_line_naming_the_key(repo_root, tmp_path):
     lines = bad.stderr.strip().splitlines()
     assert len(lines) == 1 and "objects.num_objectz" in lines[0]
     assert not (tmp_path / "objects").exists()
+
+
+def test_corrupt_mesh_fails_naming_the_file_without_a_traceback_or_half_object(repo_root, tmp_path):
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    (meshes / "broken.obj").write_text("garbage\n")
+    data = tmp_path / "data"
+    bad = _run(repo_root, "--set", "objects.num_objects=1", "--set", "objects.families=[box]", "--set",
+               f"objects.import_dirs=[{meshes}]", "--data-dir", str(data))
+    assert bad.returncode == 1
+    err = bad.stderr.strip().splitlines()
+    assert err[-1].startswith("flows.objects: failed:") and "broken.obj" in err[-1] and "import_dirs" in err[-1]
+    assert "Traceback" not in bad.stderr + bad.stdout  # the message, not the stack (HGC_TRACEBACK=1 shows it)
+    assert ObjectLibrary(data).ids() == ["box_000"]  # the good object is whole, the bad one absent
+    assert not [p for p in (data / "objects").iterdir() if p.name.startswith((".tmp-", ".old-"))]
