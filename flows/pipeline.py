@@ -159,7 +159,8 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
     objects = objects_flow.with_options(task_runner=ThreadPoolTaskRunner(max_workers=cfg.run.workers))(
         cfg.objects, cfg.run.seed, data_dir)
     library = ObjectLibrary(local)
-    stage("objects", "done", t, f"{len(library.ids('train'))} train + {len(library.ids('test'))} test objects")
+    status = "reused" if "built 0," in objects else "done"  # objects_flow's summary line: "built N, skipped M"
+    stage("objects", status, t, f"{len(library.ids('train'))} train + {len(library.ids('test'))} test objects")
 
     t = time.perf_counter()
     grasps = grasps_flow.with_options(task_runner=task_runner(cfg))(cfg, data_dir, "all")
