@@ -1,5 +1,6 @@
 """Data stages are units that depend only on (config, seed, unit id): a run killed (SIGKILL, whole process
-group) and resumed, or two runs at once on one data directory, leave the same stores as one uninterrupted run.
+group) and resumed, two runs at once on one data directory, or a run on a Dask cluster (``run.runner=dask``,
+a local 2-worker cluster through prefect-dask) leave the same stores as one uninterrupted local run.
 
 Covers ``python -m flows.grasps`` (unit: one chunk of one object's trials) and ``python -m flows.scenes``
 (unit: one batch of scenes). The scene runs read the grasps of the uninterrupted grasp run.
@@ -53,8 +54,8 @@ def _cmd(stage: str, root: Path, settings: list[str]) -> list[str]:
     return cmd + (["--split", "train"] if stage == "scenes" else [])
 
 
-def _start(repo_root: Path, stage: str, root: Path, *settings: str) -> subprocess.Popen:
-    return subprocess.Popen(_cmd(stage, root, list(settings)), cwd=repo_root, env=dict(os.environ),
+def _start(repo_root: Path, stage: str, root: Path, *settings: str, **env: str) -> subprocess.Popen:
+    return subprocess.Popen(_cmd(stage, root, list(settings)), cwd=repo_root, env={**os.environ, **env},
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
@@ -68,8 +69,8 @@ def _finish(proc: subprocess.Popen) -> str:
     return out
 
 
-def _run(repo_root: Path, stage: str, root: Path, *settings: str) -> str:
-    return _finish(_start(repo_root, stage, root, *settings))
+def _run(repo_root: Path, stage: str, root: Path, *settings: str, **env: str) -> str:
+    return _finish(_start(repo_root, stage, root, *settings, **env))
 
 
 def _run_two_at_once(repo_root: Path, stage: str, root: Path) -> list[str]:
@@ -189,3 +190,16 @@ def test_two_scene_runs_at_once_match_one_run(repo_root, grasp_reference, scene_
     assert len(made) == len(set(SceneStore(root, split="train").metadata()["scene_id"].to_pylist())), \
         "a scene was made twice"
     assert_same_scenes(scene_reference, root)
+
+
+def test_dask_runner_stores_what_one_local_run_stores(repo_root, library, grasp_reference, scene_reference,
+                                                      tmp_path):
+    pytest.importorskip("prefect_dask", reason='needs prefect-dask: pip install -e ".[dask]"')
+    root = _copy(library, tmp_path / "data")
+    info = {"PREFECT_LOGGING_LEVEL": "INFO"}  # the tasks' "<unit> on <where>" lines (flows.runners.placement)
+    log = _run(repo_root, "grasps", root, "run.runner=dask", **info)
+    assert_same_grasps(grasp_reference, root)
+    log += _run(repo_root, "scenes", root, "run.runner=dask", **info)
+    assert_same_scenes(scene_reference, root)
+    units = len(ObjectLibrary(root).ids()) + len(list(split_dir(root, "train").glob(SCENE_BATCHES)))
+    assert log.count("on dask worker tcp://") == units, log[-3000:]  # every unit ran in a Dask worker
