@@ -120,5 +120,5 @@ def test_corrupt_mesh_is_a_clear_error_naming_the_file(tmp_path):
     with pytest.raises(MeshImportError, match=r"broken\.obj: mesh has no faces.*fix or remove that file"):
         build_eval_scenes(smoke_config(), tmp_path / "data", 0, 1, objects_dir=folder, log=lambda _: None)
     (folder / "broken.obj").write_text("v 0 0 0\nv 0.1 0 nan\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 2 4\n")
-    with pytest.raises(MeshImportError, match=r"broken\.obj: mesh has non-finite vertex"):
+    with pytest.raises(MeshImportError, match=r"broken\.obj: .*non-finite coordinates"):
         build_eval_scenes(smoke_config(), tmp_path / "data", 0, 1, objects_dir=folder, log=lambda _: None)

@@ -9,6 +9,7 @@ import re
 import pytest
 
 from hgc.config import ObjectsConfig
+from hgc.io.locks import LOCK_SUFFIX
 from hgc.io.objects import META_FILE, list_object_ids, objects_dir
 from hgc.objects import MeshImportError, ObjectLibrary, build_library
 from hgc.objects.importer import FIX_MESH
@@ -26,8 +27,9 @@ BAD_MESHES = {  # file -> what the error says about it
 
 
 def _library_entries(root) -> list[str]:
+    """The objects folder's entries but the (empty, kept) unit lock files."""
     folder = objects_dir(root)
-    return sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
+    return sorted(p.name for p in folder.iterdir() if not p.name.endswith(LOCK_SUFFIX)) if folder.is_dir() else []
 
 
 @pytest.mark.parametrize("name", sorted(BAD_MESHES))
