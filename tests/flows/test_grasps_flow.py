@@ -16,16 +16,21 @@ from hgc.objects import ObjectLibrary, build_library
 pytestmark = pytest.mark.usefixtures("prefect_api")  # one real local Prefect server per session
 
 TIMEOUT_S = 300
+# Two objects, 40 trials each: the flow's path, not the physics (tests/grasps holds those checks).
+SETTINGS = ["objects.num_objects=2", "objects.families=[mug, ball]", "objects.test_fraction=0.0",
+            "grasps.max_trials_per_object=40", "grasps.trials_per_chunk=20"]
 
 
 def _flow(repo_root, data_dir, *extra):
-    return [sys.executable, "-m", "flows.grasps", "--config", "conf/smoke.yaml", "--data-dir", str(data_dir), *extra]
+    sets = [a for s in SETTINGS for a in ("--set", s)]
+    return [sys.executable, "-m", "flows.grasps", "--config", "conf/smoke.yaml", "--data-dir", str(data_dir), *sets,
+            *extra]
 
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory, repo_root):
     root = tmp_path_factory.mktemp("lib")
-    build_library(load_config(repo_root / "conf" / "smoke.yaml"), root, seed=0)
+    build_library(load_config(repo_root / "conf" / "smoke.yaml", SETTINGS), root, seed=0)
     return root
 
 
@@ -38,7 +43,7 @@ def test_flow_stores_every_object_then_skips(repo_root, library):
     lib = ObjectLibrary(library)
     assert grasp_object_ids(library) == lib.ids()
     assert not list(base.glob("*/.tmp-*"))
-    smoke = load_config(repo_root / "conf" / "smoke.yaml").grasps
+    smoke = load_config(repo_root / "conf" / "smoke.yaml", SETTINGS).grasps
     for oid in lib.ids():
         t = read_object_grasps(library, oid)
         assert 0 < t.num_rows <= smoke.max_trials_per_object

@@ -22,11 +22,12 @@ def _prefect(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
-def _wait_for_deployment(name: str, serving: subprocess.Popen, timeout: float = DEPLOY_TIMEOUT_S) -> None:
+def _wait_for_deployments(names: list[str], serving: subprocess.Popen, timeout: float = DEPLOY_TIMEOUT_S) -> None:
+    """Until ``prefect deployment ls`` lists every one of ``names``."""
     deadline = time.time() + timeout
-    while _prefect("deployment", "inspect", name).returncode != 0:
+    while not all(n in (listed := _prefect("deployment", "ls").stdout) for n in names):
         assert serving.poll() is None, serving.stdout.read()[-3000:]
-        assert time.time() < deadline, f"{name} was not served within {timeout} s"
+        assert time.time() < deadline, f"not all of {names} were served within {timeout} s: {listed}"
         time.sleep(1.0)
 
 
@@ -40,10 +41,8 @@ def test_main_job_as_deployment_then_cli(repo_root, tmp_path):
                                 str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
-        _wait_for_deployment("hgc-pipeline/smoke", serving)
-        listed = _prefect("deployment", "ls").stdout
-        for stage in ("pipeline", "objects", "grasps", "scenes", "train", "evaluate", "clearing"):
-            assert f"hgc-{stage}/smoke" in listed, listed
+        stages = ("pipeline", "objects", "grasps", "scenes", "train", "evaluate", "clearing")
+        _wait_for_deployments([f"hgc-{stage}/smoke" for stage in stages], serving)
         bad = _prefect("deployment", "run", "hgc-train/smoke", "--param", 'cfg={"train": {"epochs": "many"}}')
         assert bad.returncode != 0 and "epochs" in bad.stdout + bad.stderr  # the typed parameters are checked
         run = _prefect("deployment", "run", "hgc-pipeline/smoke", "--watch", "--watch-timeout", "600", timeout=660)

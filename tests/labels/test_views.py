@@ -51,12 +51,8 @@ def test_labels_are_consistent(views):
         assert abs(v.labelled[table].mean() - cfg.scenes.table_negative_rate) < 0.05
 
 
-def test_same_seed_same_views(views):
+def test_another_scene_gives_other_views(views):
+    """Same seed, same views: tests/flows/test_resume.py compares whole stores of separate runs."""
     root, cfg, lib, vs = views
-    again, _, _ = make_scene_views(root, load_hand(), lib, "train", 0, cfg)
-    for a, b in zip(vs, again, strict=True):
-        np.testing.assert_array_equal(a.points, b.points)
-        np.testing.assert_array_equal(a.graspable, b.graspable)
-        np.testing.assert_array_equal(a.camera_pose, b.camera_pose)
     other, _, _ = make_scene_views(root, load_hand(), lib, "train", 1, cfg)
     assert not np.array_equal(other[0].points, vs[0].points)

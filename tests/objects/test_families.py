@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import mujoco
 import numpy as np
 import pytest
@@ -49,13 +47,13 @@ def test_exact_parts_union_is_the_mesh(family, small_cfg):
 
 @pytest.mark.parametrize("budget", [8, 12, 16])
 def test_exact_parts_follow_the_budget(small_cfg, budget):
-    cfg = replace(small_cfg, max_convex_parts=budget)
+    cfg = small_cfg.replace(max_convex_parts=budget)
     for family in ("bowl", "torus", "banana") + (("mug",) if budget >= 10 else ()):
         assert len(make_family_shape(family, make_rng(0, family), cfg).parts) <= budget
 
 
 def test_too_small_a_budget_falls_back_to_decomposition(small_cfg):
-    cfg = replace(small_cfg, max_convex_parts=8, decomposition="hull")
+    cfg = small_cfg.replace(max_convex_parts=8, decomposition="hull")
     rec = build_object(ObjectSpec("mug_000", "mug", 1, "train"), cfg)
     assert rec.num_parts == 1 and rec.decomposition == "hull"
 
