@@ -80,9 +80,9 @@ def grasp_library(tmp_path_factory):
     Returns (root, config). More trials per object than the smoke budget, so that scenes keep
     some collision-free grasps after the table and the neighbours are checked.
     """
+    from hgc import parallel
     from hgc.config import load_config
-    from hgc.grasps.synthesis import synthesize_object
-    from hgc.hand import load_hand
+    from hgc.grasps.synthesis import synthesize_stored_object
     from hgc.objects import ObjectLibrary, build_library
 
     root = tmp_path_factory.mktemp("grasp_lib")
@@ -93,8 +93,9 @@ def grasp_library(tmp_path_factory):
         "grasps.points_per_object=48", "grasps.angles=6", "grasps.depths=[0.0, 0.015, 0.03, 0.045]",
         "grasps.max_trials_per_object=600", "grasps.trials_per_chunk=600"])
     build_library(cfg, root, seed=0)
-    hand = load_hand()
-    lib = ObjectLibrary(root)
-    for oid in lib.ids():
-        synthesize_object(root, hand, lib.get(oid), cfg.grasps, cfg.run.seed, log=lambda _: None)
+    # the objects' trials in the run's worker processes (hgc.parallel), as the grasps flow runs them
+    futures = [parallel.submit(synthesize_stored_object, str(root), oid, cfg, workers=cfg.run.workers)
+               for oid in ObjectLibrary(root).ids()]
+    for f in futures:
+        f.result()
     return root, cfg

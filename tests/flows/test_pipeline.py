@@ -118,8 +118,9 @@ def check_evaluation(repo_root, root, uri: str) -> None:
     cup.update_faces(cup.face_normals[:, 2] < 0.9)
     cup.export(meshes / "cup.stl")
     trimesh.creation.box((0.05, 0.07, 0.04)).export(meshes / "box.obj")
-    runs = (("hgc", ["--checkpoint", str(root / "models" / "hgc-net.pt")]), ("graspit", []), ("oracle", []),
-            ("oracle", ["--mode", "placed"]), ("hgc", ["--objects-dir", str(meshes), "--scenes", "1"]))
+    few = ["--set", "evaluate.pictures=0"]  # pictures: the hgc run's (checked in check_tracking_ui)
+    runs = (("hgc", ["--checkpoint", str(root / "models" / "hgc-net.pt")]), ("graspit", few), ("oracle", few),
+            ("oracle", ["--mode", "placed", *few]), ("hgc", ["--objects-dir", str(meshes), "--scenes", "1", *few]))
     for n, (method, extra) in enumerate(runs):
         out = root / f"eval-{n}-{method}.json"
         r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--method", method,
@@ -133,9 +134,9 @@ def check_evaluation(repo_root, root, uri: str) -> None:
         assert res["method"] == method and res["scenes"] == 1 and 0 <= res["success_rate"] <= 1
         triples = np.load(res["grasps_file"])
         assert triples["grasp_qpos"].shape == (res["attempts"], 27) and len(triples["success"]) == res["attempts"]
-        if method == "oracle" and not extra:
+        if method == "oracle" and extra == few:
             assert res["attempts"] > 0 and res["success_rate"] >= 0.9 and res["max_penetration_mm"] < 2.0
-        if method == "oracle" and extra:  # placed at the stored stall poses, no approach: most still lift
+        if method == "oracle" and "placed" in extra:  # placed at the stored stall poses, no approach: most still lift
             assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] >= 0.5
         if "--objects-dir" in extra:
             assert res["objects"] >= 2 and "benchmarks" in res["scene_root"]
