@@ -34,6 +34,7 @@ def library(tmp_path_factory, repo_root):
     return root
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_flow_stores_every_object_then_skips(repo_root, library):
     """A kill mid-run and the resume are tested in tests/flows/test_resume.py."""
     done = subprocess.run(_flow(repo_root, library), cwd=repo_root, env=dict(os.environ), capture_output=True,

@@ -31,11 +31,13 @@ def _wait_for_deployments(names: list[str], serving: subprocess.Popen, timeout: 
         time.sleep(1.0)
 
 
-def test_main_job_as_deployment_then_cli(repo_root, tmp_path):
+@pytest.fixture(scope="module")
+def smoke_job(repo_root, tmp_path_factory, prefect_api):
     """The documented path: `python -m flows.serve` (on the session's local server), then
     `prefect deployment run 'hgc-pipeline/smoke' --watch` runs the main job to Completed on an
     empty data directory; a stage deployment runs too; then `python -m flows.pipeline` on the
-    same directory reuses every stage and prints the summary table."""
+    same directory reuses every stage and prints the summary table. Returns (data dir, URI)."""
+    tmp_path = tmp_path_factory.mktemp("smoke_job")
     uri = f"sqlite:///{tmp_path}/mlruns/mlflow.db"
     serving = subprocess.Popen([sys.executable, "-m", "flows.serve", "--config", "conf/smoke.yaml", "--data-dir",
                                 str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
@@ -67,8 +69,13 @@ def test_main_job_as_deployment_then_cli(repo_root, tmp_path):
     summary = r.stdout[r.stdout.index("main job summary"):]
     for stage in ("grasps", "scenes", "train", "evaluate"):
         assert re.search(rf"^{stage}\s+reused", summary, re.M), summary
+    return tmp_path, uri
+
+
+def test_main_job_as_deployment_then_cli(repo_root, smoke_job):
+    tmp_path, uri = smoke_job
     check_training_run(uri)
-    check_evaluation(repo_root, tmp_path, uri)
+    check_evaluation(repo_root, tmp_path, uri, EVALUATIONS)
     check_tracking_ui(uri)
     contract = repo_root.parent / "shared" / "checks" / "contract.py"
     if not contract.is_file():
@@ -101,7 +108,22 @@ def check_training_run(uri: str) -> None:
     assert [v.version for v in versions] == ["1"] or [int(v.version) for v in versions] == [1]
 
 
-def check_evaluation(repo_root, root, uri: str) -> None:
+FEW = ["--set", "evaluate.pictures=0"]  # pictures: the hgc run's only (checked in check_tracking_ui)
+# (method, extra options) of flows.evaluate on the smoke job's data: the default run checks the
+# trained model and the oracle; the slow test the planner, the placed mode, user meshes, clearing.
+EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", FEW))
+MORE_EVALUATIONS = (("graspit", FEW), ("oracle", ["--mode", "placed", *FEW]),
+                    ("hgc", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]))
+
+
+@pytest.mark.slow
+def test_evaluate_options_on_the_smoke_job(repo_root, smoke_job):
+    root, uri = smoke_job
+    check_evaluation(repo_root, root, uri, MORE_EVALUATIONS)
+    check_clearing(repo_root, root, uri)
+
+
+def check_evaluation(repo_root, root, uri: str, runs) -> None:
     """flows.evaluate runs the trained model, the planner and the oracle on the smoke test
     scene (the oracle also in the paper's placed mode) and on new scenes of a folder of
     meshes; it writes the contract's JSON, the grasp triples and one MLflow run each; the
@@ -113,16 +135,17 @@ def check_evaluation(repo_root, root, uri: str) -> None:
     from mlflow.tracking import MlflowClient
 
     meshes = root / "user-meshes"
-    meshes.mkdir()
+    meshes.mkdir(exist_ok=True)
     cup = trimesh.creation.cylinder(radius=35.0, height=90.0, sections=24)  # millimetres, open at the top
     cup.update_faces(cup.face_normals[:, 2] < 0.9)
     cup.export(meshes / "cup.stl")
     trimesh.creation.box((0.05, 0.07, 0.04)).export(meshes / "box.obj")
-    few = ["--set", "evaluate.pictures=0"]  # pictures: the hgc run's (checked in check_tracking_ui)
-    runs = (("hgc", ["--checkpoint", str(root / "models" / "hgc-net.pt")]), ("graspit", few), ("oracle", few),
-            ("oracle", ["--mode", "placed", *few]), ("hgc", ["--objects-dir", str(meshes), "--scenes", "1", *few]))
-    for n, (method, extra) in enumerate(runs):
-        out = root / f"eval-{n}-{method}.json"
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.get_experiment_by_name("hgc-evaluate")
+    before = len(client.search_runs([exp.experiment_id]))
+    for n, (method, options) in enumerate(runs):
+        extra = [o.format(root=root) for o in options]
+        out = root / f"eval-{n}-{method}-{len(extra)}.json"
         r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--method", method,
                             "--data-dir", str(root), "--tracking-uri", uri, "--out", str(out), *extra],
                            cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
@@ -134,12 +157,18 @@ def check_evaluation(repo_root, root, uri: str) -> None:
         assert res["method"] == method and res["scenes"] == 1 and 0 <= res["success_rate"] <= 1
         triples = np.load(res["grasps_file"])
         assert triples["grasp_qpos"].shape == (res["attempts"], 27) and len(triples["success"]) == res["attempts"]
-        if method == "oracle" and extra == few:
+        if method == "oracle" and extra == FEW:
             assert res["attempts"] > 0 and res["success_rate"] >= 0.9 and res["max_penetration_mm"] < 2.0
         if method == "oracle" and "placed" in extra:  # placed at the stored stall poses, no approach: most still lift
             assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] >= 0.5
         if "--objects-dir" in extra:
             assert res["objects"] >= 2 and "benchmarks" in res["scene_root"]
+    assert len(client.search_runs([exp.experiment_id])) == before + len(runs)  # one MLflow run each
+
+
+def check_clearing(repo_root, root, uri: str) -> None:
+    import json
+
     out = root / "eval-clearing.json"
     r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--clearing",
                         "--data-dir", str(root), "--tracking-uri", uri, "--out", str(out)],
@@ -148,9 +177,6 @@ def check_evaluation(repo_root, root, uri: str) -> None:
     rows = json.loads(out.read_text())["rows"]
     assert [(row["layout"], row["objects_per_scene"]) for row in rows] == [("structured", 2), ("dense", 2)]
     assert all(0 <= row["clearing_rate"] <= 1 and 1 <= row["attempts"] <= 3 for row in rows)  # cap ceil(1.5 * 2)
-    client = MlflowClient(tracking_uri=uri)
-    exp = client.get_experiment_by_name("hgc-evaluate")
-    assert len(client.search_runs([exp.experiment_id])) == len(runs) + 2  # + the clearing and the main job's
 
 
 def check_tracking_ui(uri: str) -> None:

@@ -166,6 +166,7 @@ def test_killed_grasp_run_resumes_identical(repo_root, library, grasp_reference,
     assert_same_grasps(grasp_reference, root)
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_two_grasp_runs_at_once_match_one_run(repo_root, library, grasp_reference, tmp_path):
     root = _copy(library, tmp_path / "data")
     outs = _run_two_at_once(repo_root, "grasps", root)
@@ -183,6 +184,7 @@ def test_killed_scene_run_resumes_identical(repo_root, grasp_reference, scene_re
     assert_same_scenes(scene_reference, root)
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_two_scene_runs_at_once_match_one_run(repo_root, grasp_reference, scene_reference, tmp_path):
     root = _copy(grasp_reference, tmp_path / "data")
     outs = _run_two_at_once(repo_root, "scenes", root)

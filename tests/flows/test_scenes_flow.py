@@ -20,6 +20,7 @@ def _run(repo_root, root, *extra):
     return subprocess.run(cmd, cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=TIMEOUT_S)
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_scenes_flow_builds_views_then_skips(repo_root, grasp_library):
     root, cfg = grasp_library
     first = _run(repo_root, root)

@@ -56,6 +56,7 @@ def _static_penetration(world, d, palm_pose, joints) -> float:
     return float(max(0.0, -mine.min())) if len(mine) else 0.0
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_stored_grasps_do_not_penetrate_their_object_on_every_family(one_per_family):
     """The stored (palm pose, joints) pair is the stall state: placed against the object at
     its reference pose, no finger sinks 2 mm into it (MuJoCo contact depth, no stepping)."""
