@@ -175,6 +175,7 @@ def test_two_grasp_runs_at_once_match_one_run(repo_root, library, grasp_referenc
     assert_same_grasps(grasp_reference, root)
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_killed_scene_run_resumes_identical(repo_root, grasp_reference, scene_reference, tmp_path):
     root = _copy(grasp_reference, tmp_path / "data")
     total = len(list(split_dir(scene_reference, "train").glob(SCENE_BATCHES)))

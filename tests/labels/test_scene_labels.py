@@ -35,6 +35,7 @@ def scenes(grasp_library):
     return hand, cfg, out
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_labels_come_from_lifted_trials_and_pass_the_scene_checks(scenes):
     """Pairwise FCL (no broad phase): the open hand at the label's pre-grasp and the closed
     hand at the label are free of the neighbours and of the table below its tolerance."""
@@ -59,6 +60,7 @@ def test_labels_come_from_lifted_trials_and_pass_the_scene_checks(scenes):
     assert total > 0, "no labelled grasp in any scene"
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_labelled_grasps_lift_their_object_in_the_scene(scenes):
     hand, cfg, out = scenes
     results = []
@@ -114,6 +116,7 @@ def _some_labels(out, per_scene=4):
         yield records, poses, labels, found[:per_scene]
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_fingers_left_open_do_not_lift(scenes):
     """Control: the labelled poses executed by a hand whose final presets are its initial
     ones (the fingers never close, nor squeeze) fail."""
@@ -134,6 +137,7 @@ def test_fingers_left_open_do_not_lift(scenes):
     assert len(lifted) >= 3 and np.mean(lifted) <= 0.1, f"open hand lifted {np.mean(lifted):.2f}"
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_a_neighbour_in_the_way_is_a_collision(scenes, grasp_library):
     """The same grasp with another object dropped into its pre-grasp fails as a collision."""
     hand, cfg, out = scenes

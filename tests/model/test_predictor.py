@@ -100,6 +100,7 @@ def test_checkpoint_errors_name_the_file(tmp_path):
         load_checkpoint(tmp_path / "other.pt")
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_overfitting_two_views_drives_the_loss_down(codec):
     torch.manual_seed(0)
     torch.set_num_threads(2)
