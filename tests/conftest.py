@@ -40,7 +40,8 @@ def prefect_api():
     import subprocess
     import sys
     import time
-    import urllib.request
+
+    from flows.serve import healthy
 
     port = _free_port()
     url = f"http://127.0.0.1:{port}/api"
@@ -48,13 +49,7 @@ def prefect_api():
     proc = subprocess.Popen([sys.executable, "-m", "prefect", "server", "start", "--host", "127.0.0.1",
                              "--port", str(port)], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     deadline = time.time() + 120
-    while True:
-        try:
-            with urllib.request.urlopen(f"{url}/health", timeout=2) as r:
-                if r.status == 200:
-                    break
-        except OSError:
-            pass
+    while not healthy(url):
         if proc.poll() is not None or time.time() > deadline:
             raise RuntimeError(f"Prefect server did not start; see {log.name}")
         time.sleep(0.5)

@@ -182,26 +182,18 @@ def check_clearing(repo_root, root, uri: str) -> None:
 def check_tracking_ui(uri: str) -> None:
     """`mlflow ui --backend-store-uri <the flows' URI>` serves the training and evaluation runs:
     read back through the MLflow client over HTTP, as the UI reads them."""
-    import socket
-    import urllib.request
-
     from mlflow.tracking import MlflowClient
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    from flows.serve import healthy
+    from tests.conftest import _free_port
+
+    port = _free_port()
     ui = subprocess.Popen([sys.executable, "-m", "mlflow", "ui", "--backend-store-uri", uri, "--host", "127.0.0.1",
                            "--port", str(port)], stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT,
                           start_new_session=True)
     try:
         deadline = time.time() + DEPLOY_TIMEOUT_S
-        while True:
-            try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=2) as r:
-                    if r.status == 200:
-                        break
-            except OSError:
-                pass
+        while not healthy(f"http://127.0.0.1:{port}"):  # the same /health check as for the Prefect server
             assert ui.poll() is None and time.time() < deadline, "mlflow ui did not start"
             time.sleep(0.5)
         client = MlflowClient(tracking_uri=f"http://127.0.0.1:{port}")
