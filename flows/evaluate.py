@@ -121,16 +121,25 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
     library = ObjectLibrary(library_root)
     if method == "oracle" and not any(store.view(i).labelled.any() for i in indices[:1]):
         raise ValueError("the oracle needs labelled views (the stored test split): drop --seed / --objects-dir")
-    propose = make_method(cfg, method, checkpoint, library, seed)
+    method_propose = make_method(cfg, method, checkpoint, library, seed)
+    pictured = {store.view(i).view_id: i for i in indices[:cfg.evaluate.pictures]}
+    shown: dict[int, object] = {}  # view index -> the grasps proposed (and executed) there
+
+    def propose(view):
+        grasps = method_propose(view)
+        if view.view_id in pictured:  # kept, so the pictures show these grasps without proposing again
+            shown[pictured[view.view_id]] = grasps
+        return grasps
+
     result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
                             per_object=cfg.evaluate.per_object, mode=cfg.evaluate.mode, log=print)
     out = summarize(method, result, hand.type_names)
-    if cfg.evaluate.pictures:
+    if shown:
         from hgc.eval.pictures import view_pictures
 
-        out["pictures"] = [str(p) for i in indices[:cfg.evaluate.pictures]
-                           for p in view_pictures(scene_root, "test", i, propose(store.view(i)), hand,
-                                                  cfg.scenes.table_half_extent, pictures_dir, library_root)]
+        out["pictures"] = [str(p) for i, grasps in sorted(shown.items())
+                           for p in view_pictures(scene_root, "test", i, grasps, hand, cfg.scenes.table_half_extent,
+                                                  pictures_dir, library_root)]
     if export:
         from hgc.eval.export import export_attempts
 
