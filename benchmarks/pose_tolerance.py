@@ -5,10 +5,10 @@
 
 Takes the labels of the first ``--scenes`` scenes of ``--split`` (default test), as the
 oracle of ``flows.evaluate`` does (each view's best two labels per object, every one lifted
-when its scene was labelled), moves each palm once about its cloud point (``hgc.eval.perturbation``: in-plane turn, tilt
-of the approach, sideways shift, shallower / deeper) and executes them in MuJoCo with the
-evaluation's protocol (``evaluate.mode``, default approach). Prints one row per
-perturbation: attempts, success rate with its 95% Wilson interval, and the outcome counts;
+when its scene was labelled), moves each palm once about its cloud point
+(``hgc.grasps.perturbation``: in-plane turn, tilt of the approach, sideways shift,
+shallower / deeper) and executes them in MuJoCo with the evaluation's protocol
+(``evaluate.mode``, default approach). Prints one row per perturbation: attempts, success rate with its 95% Wilson interval, and the outcome counts;
 ends with one line of JSON. The width of a grasp's basin is a figure we track (issue 17):
 a network's pose errors must stay inside it.
 """
@@ -31,8 +31,8 @@ import numpy as np  # noqa: E402
 from hgc.config import load_config  # noqa: E402
 from hgc.eval.intervals import wilson_interval  # noqa: E402
 from hgc.eval.methods import oracle_method  # noqa: E402
-from hgc.eval.perturbation import perturbed_method  # noqa: E402
 from hgc.eval.protocol import evaluate_views  # noqa: E402
+from hgc.grasps.perturbation import perturbed_method  # noqa: E402
 from hgc.hand import load_hand  # noqa: E402
 from hgc.io import SceneStore  # noqa: E402
 from hgc.objects import ObjectLibrary  # noqa: E402

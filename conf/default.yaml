@@ -57,6 +57,7 @@ scenes:
   table_negative_rate: 0.05
   trials_per_object: 80    # in-scene executions per object (labels come from these)
   max_approach_tilt: 90.0  # side grasps of standing objects included
+  robustness_trials: 0     # > 0: each label re-executed under small pose errors; score = share lifted
 model:
   grouping: msg            # PointNet++ multi-scale grouping (paper); ssg = the public code's single scale
   width: 1.0
@@ -85,6 +86,7 @@ train:
   jitter: 0.001
   ignore_radius: 0.0       # m; > 0 leaves negatives next to a positive of their type out of the loss
   negatives: labelled      # or executed: object negatives only where that type was executed in the scene
+  graspable_target: binary # or robustness: positives' target = their robustness (scenes.robustness_trials > 0)
   threads: 2
   device: auto
 evaluate:

@@ -224,6 +224,9 @@ class ScenesConfig(_Section):
     # Labels come from grasps executed in each settled scene (hgc.labels.scene_grasps):
     trials_per_object: int = 80  # executions per scene object, shared evenly over grasp types
     max_approach_tilt: float = 90.0  # deg from straight down: steepest approach of new in-scene candidates
+    # Perturbed re-executions of every verified label (hgc.labels.robustness): its score becomes
+    # the share of its executions that lifted. 0 = none (score = lift share, as before issue 17).
+    robustness_trials: int = 0
 
     def num_scenes(self, split: str) -> int:
         """Scenes of ``split`` ("train" or "test")."""
@@ -265,6 +268,7 @@ class ScenesConfig(_Section):
         _require(0 <= self.table_negative_rate <= 1, "scenes.table_negative_rate", "must be in [0, 1]")
         _require(self.trials_per_object >= 1, "scenes.trials_per_object", "must be >= 1")
         _require(0 < self.max_approach_tilt <= 90, "scenes.max_approach_tilt", "must be in (0, 90] degrees")
+        _require(0 <= self.robustness_trials <= 32, "scenes.robustness_trials", "must be in [0, 32]")
         return self
 
 
@@ -323,6 +327,9 @@ class TrainConfig(_Section):
     # or "executed" (only where a grasp of that type was executed in the scene: the trial
     # table, hgc.train.executed). Metrics always use every label.
     negatives: Literal["labelled", "executed"] = "labelled"
+    # Target of the graspable loss at positives: "binary" (1) or "robustness" (the label's
+    # robustness score, hgc.labels.robustness; needs scenes labelled with robustness_trials > 0).
+    graspable_target: Literal["binary", "robustness"] = "binary"
     threads: int = 2  # torch CPU threads
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 

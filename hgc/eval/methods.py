@@ -10,12 +10,12 @@ import dataclasses
 import numpy as np
 from scipy.spatial import cKDTree
 
-from hgc.eval.perturbation import perturb_grasps
 from hgc.eval.protocol import pick_per_object
 from hgc.grasps.cloud_check import pregrasp_free, sweep_free
 from hgc.grasps.encoding import GraspCodec, rotation_from_angles
 from hgc.grasps.grasp_set import GraspSet
 from hgc.grasps.nms import pose_nms
+from hgc.grasps.perturbation import perturb_grasps
 from hgc.hand import Hand
 
 RANDOM_DEPTH = 0.03  # m, closing point beyond the chosen point (the labels' median)

@@ -82,14 +82,29 @@ def _measure_into(figures: dict, world: SceneGraspWorld, record) -> Callable:
     return lambda d, body: figures.update(stall_figures(world.model, d, world.idx.hand_body, body, record))
 
 
+def _both(first: Callable, second: Callable | None) -> Callable:
+    """An ``on_stall`` callback that calls ``first``, then ``second`` (if any)."""
+    if second is None:
+        return first
+
+    def call(d, body) -> None:
+        first(d, body)
+        second(d, body)
+    return call
+
+
 def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: Callable, table_half_extent: float,
                    per_object: int = PER_OBJECT, mode: str = "approach",
-                   log: Callable[[str], None] | None = None) -> dict:
+                   log: Callable[[str], None] | None = None, observe: Callable | None = None) -> dict:
     """Run the protocol on the store's views ``indices``.
 
     Args:
         propose: view -> GraspSet (ranked); the time it takes is the method's time per view.
         mode: "approach" (pre-grasp and guarded approach) or "placed" (the paper's looser mode).
+        observe: optional ``observe(world, view, object_index)`` called before each attempt; it
+            returns ``(on_stall, on_lift)`` callbacks for ``SceneGraspWorld.execute`` (either
+            may be None), to trace the attempt (``hgc.eval.drops``). They see the simulation;
+            they never change which grasps are sent.
     Returns: {"attempts": [Attempt], "pairs": (view, object) count, "propose_s": [s per view],
         "scenes": number of scenes}.
     """
@@ -114,8 +129,12 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         for o, k in pick_per_object(grasps, v.object_index, per_object):
             record = records[o]
             stall: dict = {}
+            on_stall, on_lift = _measure_into(stall, world, record), None
+            if observe is not None:
+                extra_stall, on_lift = observe(world, v, o)
+                on_stall = _both(on_stall, extra_stall)
             r = world.execute(d, poses[k], int(grasps.types[k]), o, grasps.joints[k], approach=mode == "approach",
-                              on_stall=_measure_into(stall, world, record))
+                              on_stall=on_stall, on_lift=on_lift)
             vol = interpenetration_cm3(hand, poses[k], grasps.joints[k], record, v.objects[o][1])
             attempts.append(Attempt(v.view_id, o, v.objects[o][0], int(grasps.types[k]), float(grasps.scores[k]),
                                     bool(r.success), r.outcome, float(r.lift), vol, stall.get("penetration_mm"),

@@ -37,6 +37,10 @@ SCENE_TRIAL_SCHEMA = pa.schema([
     pa.field("outcome", pa.string()),  # lifted / dropped / no_contact / collision / unstable
     pa.field("lift", pa.float32()),  # m the object rose
     pa.field("steps", pa.int32()),
+    # share of the label's executions that lifted, perturbed re-executions included
+    # (hgc.labels.robustness); NaN for trials that are not labels or without robustness trials
+    # (null in tables written before the column existed)
+    pa.field("robustness", pa.float32()),
 ])
 
 
@@ -75,3 +79,15 @@ def read_scene_trials(root: str | Path, split: str | None = None) -> pa.Table:
     if not tables:
         raise FileNotFoundError(f"{Path(root) / 'scenes'}: no scene trials; run `python -m flows.scenes`")
     return pa.concat_tables(tables)
+
+
+def has_robustness(root: str | Path, split: str) -> bool:
+    """Whether the scene trials of ``split`` carry robustness scores (``scenes.robustness_trials`` > 0).
+
+    False when the split has no trial table at all.
+    """
+    try:
+        col = read_scene_trials(root, split)["robustness"].to_numpy(zero_copy_only=False)
+    except FileNotFoundError:
+        return False
+    return bool(np.any(np.isfinite(col.astype(float))))

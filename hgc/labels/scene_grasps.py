@@ -45,8 +45,10 @@ from hgc.grasps.candidates import make_candidates
 from hgc.hand import Hand
 from hgc.hand.collision import make_manager
 from hgc.io.grasps import read_object_grasps
+from hgc.labels.robustness import robustness
 from hgc.objects.collision import fcl_objects
 from hgc.records import RowRecords
+from hgc.rng import make_rng
 from hgc.sim.drop import TABLE_THICKNESS
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
@@ -62,7 +64,8 @@ class ObjectLabels:
     points: (P, 3) float m, the object's grasp-store surface points. labelled: (P,) bool,
     a proposal on the point was checked. graspable: (P, 5) bool. position: (P, 5, 3) m,
     quaternion: (P, 5, 4) [w, x, y, z] palm pose; joints: (P, 5, 20) rad; score: (P, 5)
-    in (0, 1]; NaN where not graspable. checked / kept: proposals checked with FCL /
+    in (0, 1] (robustness, or lift score without robustness trials); NaN where not
+    graspable. checked / kept: proposals checked with FCL /
     executions that lifted and passed the closed-hand check.
     """
 
@@ -186,8 +189,11 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
 
     Args:
         records, poses: scene objects in scene order and their (m, 4, 4) object -> world poses.
+        rng: draws the FCL filter's picks. The robustness trials draw from their own stream,
+            ``make_rng(run.seed, "robustness", scene_id)``, so they leave the proposals as they were.
     """
     sc = cfg.scenes
+    rng_robust = make_rng(cfg.run.seed, "robustness", scene_id)
     world = SceneGraspWorld(hand, records, poses, sc.table_half_extent)
     d = mujoco.MjData(world.model)
     parts = [fcl_objects(rec, T) for rec, T in zip(records, poses, strict=True)]
@@ -197,7 +203,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
     per_type = max(sc.trials_per_object // len(cfg.grasps.types), 1)
     trials: dict[str, list] = {k: [] for k in ("scene_id", "object_index", "object_id", "source", "point_id",
                                                "type", "depth", "angle", "position", "quaternion", "joints",
-                                               "success", "outcome", "lift", "steps")}
+                                               "success", "outcome", "lift", "steps", "robustness")}
     out = []
     for i, rec in enumerate(records):
         store = read_object_grasps(root, rec.object_id)
@@ -210,6 +216,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
         P = len(point_ids)
         lab = _empty_labels(P)
         lab["labelled"][props.row[checked]] = True
+        best_lift = np.zeros((P, NUM_TYPES))
+        world_points = points @ poses[i][:3, :3].T + poses[i][:3, 3]
         kept = 0
         for k in pick:
             r = world.execute(d, poses[i] @ props.palm[k], int(props.type[k]), i)
@@ -221,24 +229,31 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
                 again = world.execute(d, r.palm_world, int(props.type[k]), i, r.joints)
                 outcome = "lifted" if again.success else "not_repeated"
             ok = outcome == "lifted"
+            row, c = props.row[k], int(props.type[k])
+            score = float(lift_score(r.lift))
+            robust = np.nan
+            if ok and sc.robustness_trials > 0:
+                robust, _ = robustness(world, d, r.palm_world, c, i, r.joints, world_points[row],
+                                       sc.robustness_trials, rng_robust)
+                score = robust
             shortfall = APPROACH_DISTANCE - r.approached
             _append(trials, scene_id=scene_id, object_index=i, object_id=rec.object_id, source=props.source[k],
                     point_id=int(point_ids[props.row[k]]), type=int(props.type[k]),
                     depth=float(props.depth[k] - shortfall), angle=float(props.angle[k]),
                     position=r.palm_in_object[:3, 3], quaternion=matrix_to_quat(r.palm_in_object[:3, :3]),
-                    joints=r.joints, success=ok, outcome=outcome, lift=float(r.lift), steps=int(r.steps))
+                    joints=r.joints, success=ok, outcome=outcome, lift=float(r.lift), steps=int(r.steps),
+                    robustness=float(robust))
             if not ok:
                 continue
             kept += 1
-            row, c, score = props.row[k], int(props.type[k]), float(lift_score(r.lift))
-            if lab["graspable"][row, c] and lab["score"][row, c] >= score:
+            if lab["graspable"][row, c] and (lab["score"][row, c], best_lift[row, c]) >= (score, r.lift):
                 continue
+            best_lift[row, c] = r.lift
             lab["graspable"][row, c] = True
             lab["position"][row, c] = r.palm_world[:3, 3]
             lab["quaternion"][row, c] = matrix_to_quat(r.palm_world[:3, :3])
             lab["joints"][row, c] = r.joints
             lab["score"][row, c] = score
-        world_points = points @ poses[i][:3, :3].T + poses[i][:3, 3]
         out.append(ObjectLabels(points=world_points, checked=int(checked.sum()), kept=kept, **lab))
     return out, trials
 

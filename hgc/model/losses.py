@@ -1,7 +1,10 @@
 """HGC-Net's losses (paper, section V-C), each averaged per view, then over the views.
 
 - ``graspable``: cross-entropy over labelled points, class weights (1, ``positive_weight``),
-  normalized by the weights' sum (torch's weighted mean); summed over the 5 types.
+  normalized by the weights' sum (torch's weighted mean); summed over the 5 types. With a
+  ``target`` (soft labels, ``train.graspable_target: robustness``) the cross-entropy is
+  taken against the distribution (1 - target, target): it is least where the predicted
+  probability equals the positive's robustness.
 - ``<bin>_cls`` / ``<bin>_res``: for azimuth, elevation, in-plane angle and depth,
   cross-entropy of the bin and smooth-L1 of the residual of the *true* bin (in bin widths);
   on positive points only (graspable and labelled), averaged over a view's positives of
@@ -72,7 +75,9 @@ def hgc_losses(outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor
     Args:
         outputs: :class:`hgc.model.hgc_net.HGCNet` outputs, each (B, N, 5, width).
         targets: ``graspable`` (B, N, 5) bool and ``labelled`` (B, N) bool, dense; optional
-            ``ignore`` (B, N, 5) bool, point-types left out of the graspable term; the P
+            ``ignore`` (B, N, 5) bool, point-types left out of the graspable term; optional
+            ``target`` (B, N, 5) float in [0, 1], the graspable class's target probability
+            (soft labels: a positive's robustness), else ``graspable`` itself; the P
             positives (graspable and labelled) as ``view``, ``point``, ``type`` (P,) long
             indices and their labels ``bins`` (P, 4) long and ``residuals`` (P, 4) float
             (azimuth, elevation, inplane, depth), ``joints`` (P, 20) float normalized,
@@ -82,7 +87,13 @@ def hgc_losses(outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor
     graspable, labelled = targets["graspable"], targets["labelled"]
     logits = outputs["graspable"]  # (B, N, 5, 2)
     cls_w = torch.tensor([1.0, weights.positive], dtype=logits.dtype, device=logits.device)
-    ce = F.cross_entropy(logits.reshape(-1, 2), graspable.reshape(-1).long(), reduction="none").view(graspable.shape)
+    if "target" in targets:  # soft labels: cross-entropy against (1 - target, target)
+        logp = F.log_softmax(logits, dim=-1)
+        soft = targets["target"].to(logp.dtype)
+        ce = -(soft * logp[..., 1] + (1.0 - soft) * logp[..., 0])
+    else:
+        ce = F.cross_entropy(logits.reshape(-1, 2), graspable.reshape(-1).long(),
+                             reduction="none").view(graspable.shape)
     w = cls_w[graspable.long()] * labelled[..., None]  # (B, N, 5); unlabelled points weigh 0
     if "ignore" in targets:  # negatives next to a positive of their type (train.ignore_radius)
         w = w * ~targets["ignore"]

@@ -85,7 +85,8 @@ class SceneGraspWorld:
 
     def execute(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target_object: int,
                 joints: np.ndarray | None = None, approach: bool = True,
-                on_stall: Callable[[mujoco.MjData, int], None] | None = None) -> LiftResult:
+                on_stall: Callable[[mujoco.MjData, int], None] | None = None,
+                on_lift: Callable[[mujoco.MjData, int, int], None] | None = None) -> LiftResult:
         """Grasp ``target_object`` (scene index) with the palm sent to ``palm_pose`` (4, 4, world).
 
         Args:
@@ -94,6 +95,8 @@ class SceneGraspWorld:
                 (``GraspExecutor.approach_and_close``).
             on_stall: called as ``on_stall(d, body)`` with the state at the stall (fingers
                 closed on the target, before the squeeze and lift), to measure the grasp.
+            on_lift: called as ``on_lift(d, body, steps)`` after every ``CHUNK`` steps of the
+                squeeze, lift and hold (``steps`` since the lift began), to trace it.
         """
         m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
@@ -116,6 +119,8 @@ class SceneGraspWorld:
             d.mocap_pos[0] = t + np.array([0.0, 0.0, LIFT_HEIGHT * frac])
             mujoco.mj_step(m, d, nstep=CHUNK)
             steps += CHUNK
+            if on_lift is not None:
+                on_lift(d, int(body), k + CHUNK)
             lost = 0 if idx.contacts_with(m, d, body) else lost + 1
             if lost >= LOST_CHUNKS or unstable(d):
                 break

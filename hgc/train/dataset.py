@@ -46,8 +46,10 @@ class LabelledView:
 
     points: (N, 3) float32. labelled: (N,) bool. graspable: (N, 5) bool (False where not
     labelled). The P positives: point, type (P,) int64; positions (P, 3), quaternions (P, 4),
-    joints (P, 20) float64. view_id: the store's id. keep_negative: (N, 5) bool or None,
-    the negatives the graspable loss may use (None: all; see ``hgc.train.executed``).
+    joints (P, 20) float64, scores (P,) float64 (the label's score: its robustness when the
+    scene was labelled with ``scenes.robustness_trials``). view_id: the store's id.
+    keep_negative: (N, 5) bool or None, the negatives the graspable loss may use (None: all;
+    see ``hgc.train.executed``).
     """
 
     points: np.ndarray
@@ -58,6 +60,7 @@ class LabelledView:
     positions: np.ndarray
     quaternions: np.ndarray
     joints: np.ndarray
+    scores: np.ndarray
     view_id: str
     keep_negative: np.ndarray | None = None
 
@@ -68,7 +71,7 @@ class LabelledView:
         n, c = np.nonzero(graspable)
         return cls(np.asarray(v.points, np.float32), np.asarray(v.labelled, bool), graspable, n.astype(np.int64),
                    c.astype(np.int64), np.asarray(v.positions[n, c], float), np.asarray(v.quaternions[n, c], float),
-                   np.asarray(v.joints[n, c], float), v.view_id, keep_negative)
+                   np.asarray(v.joints[n, c], float), np.asarray(v.scores[n, c], float), v.view_id, keep_negative)
 
 
 def load_views(store, indices, executed=None) -> list[LabelledView]:
@@ -97,8 +100,8 @@ def sample_view(view: LabelledView, num_points: int, rng: np.random.Generator, r
     """Draw points, augment, and return (points (M, 3), graspable (M, 5), labelled (M,), positives).
 
     positives: point (P,) index into the M drawn points, type (P,), and the labels moved by
-    the augmentation: positions (P, 3), quaternions (P, 4), joints (P, 20); and
-    keep_negative (M, 5) bool (all True when the view has no such mask).
+    the augmentation: positions (P, 3), quaternions (P, 4), joints (P, 20); their scores
+    (P,); and keep_negative (M, 5) bool (all True when the view has no such mask).
     """
     n = len(view.points)
     if n >= num_points:
@@ -110,7 +113,7 @@ def sample_view(view: LabelledView, num_points: int, rng: np.random.Generator, r
     j, c = np.nonzero(graspable)
     key = view.point * 5 + view.type  # sorted: nonzero() returns rows in point-major order
     row = np.searchsorted(key, idx[j] * 5 + c)
-    positions, quats, joints = view.positions[row], view.quaternions[row], view.joints[row]
+    positions, quats, joints, scores = view.positions[row], view.quaternions[row], view.joints[row], view.scores[row]
     if rotate:
         Rz = rotation_z(rng.uniform(0.0, 2.0 * np.pi))
         points, positions = points @ Rz.T, positions @ Rz.T
@@ -119,16 +122,22 @@ def sample_view(view: LabelledView, num_points: int, rng: np.random.Generator, r
         points = points + np.clip(rng.normal(0.0, jitter, points.shape), -JITTER_CLIP * jitter, JITTER_CLIP * jitter)
     keep = np.ones(graspable.shape, bool) if view.keep_negative is None else view.keep_negative[idx]
     return points, graspable, labelled, {"point": j, "type": c, "positions": positions, "quaternions": quats,
-                                         "joints": joints, "keep_negative": keep}
+                                         "joints": joints, "scores": scores, "keep_negative": keep}
 
 
 class ViewDataset(Dataset):
-    """Samples of :class:`LabelledView` s for :class:`hgc.model.hgc_net.HGCNet`."""
+    """Samples of :class:`LabelledView` s for :class:`hgc.model.hgc_net.HGCNet`.
+
+    soft_target: also emit ``target`` (M, 5) float, the graspable loss's target probability:
+    each positive's label score (its robustness, ``train.graspable_target: robustness``), 0
+    elsewhere. False: the loss's target is ``graspable`` itself (0 / 1).
+    """
 
     def __init__(self, views: list[LabelledView], codec: GraspCodec, num_points: int, seed: int,
-                 rotate: bool = True, jitter: float = 0.0, ignore_radius: float = 0.0):
+                 rotate: bool = True, jitter: float = 0.0, ignore_radius: float = 0.0, soft_target: bool = False):
         self.views, self.codec, self.num_points = views, codec, num_points
         self.seed, self.rotate, self.jitter, self.ignore_radius = seed, rotate, jitter, ignore_radius
+        self.soft_target = soft_target
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -141,7 +150,12 @@ class ViewDataset(Dataset):
         rng = np.random.default_rng((self.seed, self.epoch, i))
         points, graspable, labelled, pos = sample_view(self.views[i], self.num_points, rng, self.rotate, self.jitter)
         t = self.codec.encode(points[pos["point"]], pos["positions"], pos["quaternions"], pos["joints"], pos["type"])
-        return {
+        extra = {}
+        if self.soft_target:
+            target = np.zeros(graspable.shape, np.float32)
+            target[pos["point"], pos["type"]] = np.clip(pos["scores"], 0.0, 1.0)
+            extra["target"] = torch.from_numpy(target)
+        return {**extra,
             "points": torch.from_numpy(points.astype(np.float32)),
             "graspable": torch.from_numpy(graspable), "labelled": torch.from_numpy(labelled),
             "ignore": torch.from_numpy(near_positive_negatives(points, graspable, labelled, self.ignore_radius)
@@ -153,13 +167,13 @@ class ViewDataset(Dataset):
         }
 
 
-DENSE_KEYS = ("points", "graspable", "labelled", "ignore")
+DENSE_KEYS = ("points", "graspable", "labelled", "ignore", "target")  # target: only with soft_target
 POSITIVE_KEYS = ("point", "type", "bins", "residuals", "joints", "rotation")
 
 
 def collate_views(samples: list[dict[str, torch.Tensor]]) -> dict[str, torch.Tensor]:
     """Stack the dense arrays (B, N, ...), concatenate the positives with their ``view`` index."""
-    out = {k: torch.stack([s[k] for s in samples]) for k in DENSE_KEYS}
+    out = {k: torch.stack([s[k] for s in samples]) for k in DENSE_KEYS if k in samples[0]}
     for k in POSITIVE_KEYS:
         out[k] = torch.cat([s[k] for s in samples])
     out["view"] = torch.cat([torch.full((len(s["point"]),), b, dtype=torch.long) for b, s in enumerate(samples)])

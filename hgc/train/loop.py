@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from hgc.config import Config
 from hgc.grasps.encoding import GraspCodec
+from hgc.io.scene_trials import has_robustness
 from hgc.model.checkpoint import load_checkpoint, save_checkpoint
 from hgc.model.hgc_net import HGCNet
 from hgc.model.losses import LossWeights, hgc_losses
@@ -102,8 +103,13 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
     out = Path(out)
     train_idx, val_idx = split_views(store, tc.val_scenes)
     executed = ExecutedPoints(store.root, "train", cfg.scenes.label_radius) if tc.negatives == "executed" else None
+    soft = tc.graspable_target == "robustness"
+    if soft and not has_robustness(store.root, "train"):
+        raise ValueError(f"train.graspable_target=robustness: the train scenes of {store.root} carry no robustness "
+                         "scores; label them with scenes.robustness_trials > 0 (`python -m flows.scenes --set "
+                         "scenes.robustness_trials=4` on a new data directory) or set train.graspable_target=binary")
     train_set = ViewDataset(load_views(store, train_idx, executed), codec, tc.num_points, cfg.run.seed, tc.rotate,
-                            tc.jitter, tc.ignore_radius)
+                            tc.jitter, tc.ignore_radius, soft_target=soft)
     val_set = ViewDataset(load_views(store, val_idx), codec, tc.num_points, cfg.run.seed + 1, False, 0.0)
     weights = LossWeights.from_config(tc)
 

@@ -124,3 +124,26 @@ def test_ignored_point_types_get_no_graspable_gradient(batch):
     assert (g[targets["ignore"]] == 0).all()
     keep = batch["labelled"][..., None].expand_as(ignore) & ~targets["ignore"]
     assert (g[keep] > 0).all()
+
+
+def test_soft_target_of_ones_is_the_binary_loss_and_pulls_toward_the_score(batch):
+    """A target equal to ``graspable`` gives the binary loss; with a target s at the positives
+    the loss's gradient vanishes where the predicted probability equals s (checked by
+    descending on one free logit pair per point-type)."""
+    _, out = fake_outputs(HeadLayout(), 2, 200)
+    binary = hgc_losses(out, batch)["graspable"]
+    same = hgc_losses(out, {**batch, "target": batch["graspable"].double()})["graspable"]
+    assert torch.isclose(binary, same)
+    # descend on the graspable logits alone against a target of 0.3 at every positive
+    logits = torch.zeros_like(out["graspable"], requires_grad=True)
+    target = batch["graspable"].double() * 0.3
+    opt = torch.optim.SGD([logits], lr=50.0)
+    for _ in range(400):
+        opt.zero_grad()
+        hgc_losses({**out, "graspable": logits}, {**batch, "target": target})["graspable"].backward()
+        opt.step()
+    p = torch.softmax(logits.detach(), -1)[..., 1]
+    pos = batch["graspable"] & batch["labelled"][..., None]
+    neg = ~batch["graspable"] & batch["labelled"][..., None]
+    assert torch.allclose(p[pos], torch.full_like(p[pos], 0.3), atol=0.02)
+    assert (p[neg] < 0.05).all()

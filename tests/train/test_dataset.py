@@ -1,5 +1,7 @@
 """Training samples: point sampling, augmentation that moves the labels, determinism, batching."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -128,3 +130,20 @@ def test_near_positive_negatives_matches_brute_force():
         near = (d[:, g[:, c]] < 0.01).any(1) if g[:, c].any() else np.zeros(400, bool)
         assert np.array_equal(got[:, c], near & lab & ~g[:, c])
     assert not near_positive_negatives(pts, g, lab, 0.0).any()
+
+
+def test_soft_target_carries_each_positives_score(view, codec):
+    """The target is the positive's stored score where graspable, 0 elsewhere; without
+    soft_target there is none (the loss then uses graspable)."""
+    rng = np.random.default_rng(3)
+    scored = dataclasses.replace(view, scores=rng.uniform(0.2, 1.0, len(view.scores)))
+    s = ViewDataset([scored], codec, 300, seed=0, rotate=False, soft_target=True)[0]
+    assert "target" not in ViewDataset([scored], codec, 300, seed=0)[0]
+    target, g = s["target"].numpy(), s["graspable"].numpy()
+    assert np.all(target[~g] == 0) and np.all((target[g] >= 0.2) & (target[g] <= 1.0))
+    # the same draw, positive by positive: the target is the score of the label it came from
+    pts = s["points"].numpy()
+    assert len(s["point"]) > 0
+    for j, c in zip(s["point"].numpy(), s["type"].numpy(), strict=True):
+        src = np.flatnonzero((scored.type == c) & np.all(scored.points[scored.point] == pts[j], axis=1))
+        assert len(src) == 1 and np.isclose(scored.scores[src[0]], target[j, c], atol=1e-6)

@@ -52,3 +52,12 @@ def test_train_cli_without_scenes_fails_in_one_line(tmp_path, repo_root):
     assert r.returncode == 1
     last = r.stderr.strip().splitlines()[-1]
     assert "flows.scenes" in last and "Traceback" not in r.stderr
+
+
+def test_robustness_target_without_robustness_labels_names_the_settings(store, tmp_path):
+    """Views labelled without robustness trials have no robustness to learn: training with
+    ``train.graspable_target=robustness`` stops before the first step and says what to set."""
+    hand = load_hand()
+    with pytest.raises(ValueError, match=r"scenes\.robustness_trials.*train\.graspable_target=binary"):
+        train(load_config(None, [*SMALL, "train.epochs=1", "train.graspable_target=robustness"]), store,
+              tmp_path / "c.pt", hand.type_names, GraspCodec.from_hand(hand), progress=False)

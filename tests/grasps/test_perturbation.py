@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from hgc.eval.perturbation import perturb_grasps, perturb_poses
 from hgc.geometry import make_pose, random_rotation
 from hgc.grasps.grasp_set import GraspSet
+from hgc.grasps.perturbation import perturb_grasps, perturb_poses
 
 
 @pytest.fixture
