@@ -6,11 +6,11 @@
 Takes the labels of the first ``--scenes`` scenes of ``--split`` (default test), as the
 oracle of ``flows.evaluate`` does (each view's best two labels per object, every one lifted
 when its scene was labelled), moves each palm once about its cloud point
-(``hgc.grasps.perturbation``: in-plane turn, tilt of the approach, sideways shift,
-shallower / deeper) and executes them in MuJoCo with the evaluation's protocol
-(``evaluate.mode``, default approach). Prints one row per perturbation: attempts, success rate with its 95% Wilson interval, and the outcome counts;
-ends with one line of JSON. The width of a grasp's basin is a figure we track (issue 17):
-a network's pose errors must stay inside it.
+(``hgc.grasps.perturbation``: in-plane turn, tilt of the approach, sideways shift, shallower
+/ deeper) and executes them in MuJoCo with the evaluation's protocol (``evaluate.mode``,
+default approach). Prints one row per perturbation: attempts, success rate with its 95%
+Wilson interval, and the outcome counts; ends with one line of JSON. The width of a grasp's
+basin is a figure we track (issue 17): a network's pose errors must stay inside it.
 """
 
 from __future__ import annotations
