@@ -87,6 +87,8 @@ train:
   ignore_radius: 0.0       # m; > 0 leaves negatives next to a positive of their type out of the loss
   negatives: labelled      # or executed: object negatives only where that type was executed in the scene
   graspable_target: binary # or robustness: positives' target = their robustness (scenes.robustness_trials > 0)
+  val_success_every: 0     # > 0: every N epochs (and the last) the validation scenes' grasps run in MuJoCo
+  select: val_loss         # or val_success: the best checkpoint by validation SR in MuJoCo
   threads: 2
   device: auto
 evaluate:

@@ -100,9 +100,7 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
 
         predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
                                                    max_candidates=ev.max_candidates)
-        return methods.hgc_method(predictor, hand if ev.pregrasp_check else None, ev.pregrasp_clearance,
-                                  ev.joint_head, ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset,
-                                  ev.type_weights)
+        return methods.hgc_method_from_config(predictor, hand, ev)
     if method == "graspit":
         from hgc.eval.graspit import graspit_method
 

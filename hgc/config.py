@@ -330,6 +330,13 @@ class TrainConfig(_Section):
     # Target of the graspable loss at positives: "binary" (1) or "robustness" (the label's
     # robustness score, hgc.labels.robustness; needs scenes labelled with robustness_trials > 0).
     graspable_target: Literal["binary", "robustness"] = "binary"
+    # Every this many epochs (and at the last) the model's grasps on the validation scenes are
+    # executed in MuJoCo with the evaluation's protocol and selection (evaluate.*): metric
+    # val/sim/success_rate, ~1-2 min per check at 16 views on 2 cores. 0 = never.
+    val_success_every: int = 0
+    # What picks the best checkpoint (<out>.pt): "val_loss" (the total validation loss) or
+    # "val_success" (the validation SR in MuJoCo; needs val_success_every > 0).
+    select: Literal["val_loss", "val_success"] = "val_loss"
     threads: int = 2  # torch CPU threads
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 
@@ -348,6 +355,9 @@ class TrainConfig(_Section):
             _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0")
         _require(self.jitter >= 0, "train.jitter", "must be >= 0")
         _require(self.ignore_radius >= 0, "train.ignore_radius", "must be >= 0")
+        _require(self.val_success_every >= 0, "train.val_success_every", "must be >= 0 (0 = never)")
+        _require(self.select != "val_success" or (self.val_success_every > 0 and self.val_scenes > 0), "train.select",
+                 "val_success needs train.val_success_every > 0 and train.val_scenes > 0")
         _require(self.threads >= 1, "train.threads", "must be >= 1")
         _require(self.device == "auto" or self.device == "cpu" or self.device.startswith("cuda"), "train.device",
                  "must be auto, cpu or cuda[:N]")

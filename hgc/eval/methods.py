@@ -89,6 +89,13 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
     return propose
 
 
+def hgc_method_from_config(predictor, hand: Hand, ev):
+    """:func:`hgc_method` with the selection settings of an ``evaluate`` config section
+    (what ``flows.evaluate`` and training's MuJoCo validation both send)."""
+    return hgc_method(predictor, hand if ev.pregrasp_check else None, ev.pregrasp_clearance, ev.joint_head,
+                      ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights)
+
+
 def oracle_method():
     """The view's stored labels, best label score first, duplicates merged by pose-NMS.
 

@@ -34,7 +34,7 @@ from hgc.train.distributed import (
     mean_over_world,
 )
 from hgc.train.executed import ExecutedPoints
-from hgc.train.validation import validate
+from hgc.train.validation import validate, validation_success
 
 # Validation metric that picks the best checkpoint, lower is better. Not AP: on the default
 # data AP over 16 validation views moves by 2x between epochs (label noise), while the loss
@@ -160,7 +160,14 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
                 if len(val_set):
                     metrics.update({f"val/{k}": v for k, v in
                                     validate(model, val_set, codec, type_names, weights, device).items()})
-                value = -metrics.get(f"val/{BEST_METRIC}", metrics["train/total"])
+                every = tc.val_success_every
+                if every and val_idx and ((epoch + 1) % every == 0 or epoch + 1 == tc.epochs):
+                    metrics.update({f"val/sim/{k}": v for k, v in
+                                    validation_success(model, codec, cfg, store, val_idx, device).items()})
+                if tc.select == "val_success":  # epochs without a MuJoCo check cannot be picked
+                    value = metrics.get("val/sim/success_rate", -np.inf)
+                else:
+                    value = -metrics.get(f"val/{BEST_METRIC}", metrics["train/total"])
                 improved = bool(np.isfinite(value) and value > best["value"])
                 if improved:
                     best = {"value": float(value), "metrics": metrics, "epoch": epoch}
@@ -186,6 +193,6 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
 
 def summary_line(metrics: dict[str, float]) -> str:
     keys = ["train/total", "val/loss/total", "val/ap/mean", "val/approach_error_deg", "val/joint_mae_rad",
-            "train/views_per_s"]
+            "val/sim/success_rate", "train/views_per_s"]
     return ", ".join(f"{k} {metrics[k]:.3f}" for k in keys if k in metrics)
 

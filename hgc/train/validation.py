@@ -53,3 +53,35 @@ def validate(model: torch.nn.Module, dataset: ViewDataset, codec: GraspCodec, ty
         metrics.update(pose_errors(np.concatenate(Rp), np.concatenate(Rt), np.concatenate(dp), np.concatenate(dt),
                                    None if jp[0] is None else np.concatenate(jp), np.concatenate(jt)))
     return metrics
+
+
+def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, indices, device: torch.device) -> dict:
+    """The model's grasps on validation views executed in MuJoCo: what checkpoints should be picked by.
+
+    The evaluation's protocol and selection (``evaluate.*``: mode, grasps per object, cloud
+    checks, decoding thresholds) on the train-split views ``indices`` of ``store`` (the
+    held-out validation scenes; their objects are in the library under ``store.root``).
+    The simulator only judges the grasps the cloud-only selection sent.
+
+    Returns: {"success_rate", "success_rate_ci_low", "completion_rate", "attempts"}.
+    """
+    from hgc.eval.methods import hgc_method_from_config
+    from hgc.eval.protocol import evaluate_views, summarize
+    from hgc.hand import load_hand
+    from hgc.model.predictor import GraspPredictor
+    from hgc.objects import ObjectLibrary
+
+    ev = cfg.evaluate
+    was_training = model.training
+    hand = load_hand(cfg.hand.name)
+    try:
+        predictor = GraspPredictor(model, codec, cfg.model.replace(min_score=ev.min_score,
+                                                                   max_candidates=ev.max_candidates), str(device))
+        result = evaluate_views(store, list(indices), hand, ObjectLibrary(store.root),
+                                hgc_method_from_config(predictor, hand, ev), cfg.scenes.table_half_extent,
+                                per_object=ev.per_object, mode=ev.mode)
+    finally:
+        model.train(was_training)
+    s = summarize("hgc", result, hand.type_names)
+    return {"success_rate": s["success_rate"], "success_rate_ci_low": s["success_rate_ci95"][0],
+            "completion_rate": s["completion_rate"], "attempts": s["attempts"]}

@@ -210,3 +210,32 @@ def check_tracking_ui(uri: str) -> None:
     finally:
         os.killpg(ui.pid, signal.SIGTERM)
         ui.wait(timeout=30)
+
+
+def test_checkpoint_picked_by_validation_success_in_mujoco(smoke_job, tmp_path):
+    """train.select=val_success: each epoch's grasps on the held-out train scene are executed in
+    MuJoCo (val/sim/*), and the best checkpoint is the epoch of the highest validation SR."""
+    import numpy as np
+
+    from hgc.config import load_config
+    from hgc.grasps.encoding import GraspCodec
+    from hgc.hand import load_hand
+    from hgc.io import SceneStore
+    from hgc.model.checkpoint import load_checkpoint
+    from hgc.train.loop import train
+
+    root, _ = smoke_job
+    # the smoke model is tiny: send whatever it decodes (no score floor, no cloud checks) so that
+    # every check executes grasps
+    cfg = load_config("conf/smoke.yaml", ["train.epochs=3", "train.val_success_every=1", "train.select=val_success",
+                                          "train.threads=1", "train.device=cpu", "evaluate.min_score=0.0",
+                                          "evaluate.pregrasp_check=false", "evaluate.sweep_check=false"])
+    hand = load_hand()
+    result = train(cfg, SceneStore(root, "train"), tmp_path / "m.pt", hand.type_names, GraspCodec.from_hand(hand),
+                   progress=False)
+    sr = [h["val/sim/success_rate"] for h in result.history]
+    assert len(sr) == 3 and all(h["val/sim/attempts"] > 0 for h in result.history)
+    assert all(0.0 <= s <= 1.0 for s in sr)
+    assert load_checkpoint(tmp_path / "m.pt")["epoch"] == int(np.argmax(sr))
+    with pytest.raises(ValueError, match="train.select"):
+        load_config("conf/smoke.yaml", ["train.select=val_success"])  # no MuJoCo checks asked for
