@@ -118,8 +118,16 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
     hand = load_hand(cfg.hand.name)
     store, indices = evaluation_views(scene_root, scenes)
     library = ObjectLibrary(library_root)
-    if method == "oracle" and not any(store.view(i).labelled.any() for i in indices[:1]):
-        raise ValueError("the oracle needs labelled views (the stored test split): drop --seed / --objects-dir")
+    if method == "oracle" and not any(store.view(i).labelled.any() for i in indices):
+        from hgc.eval.benchmark import label_benchmark
+
+        print(f"{scene_root}: the oracle needs labels; labelling these scenes by executing grasps in them "
+              "(as the scenes stage does)", flush=True)
+        scene_root = label_benchmark(cfg, scene_root, library_root)
+        store, indices = evaluation_views(scene_root, scenes)
+        labelled_by_request = scene_root
+    else:
+        labelled_by_request = None
     method_propose = make_method(cfg, method, checkpoint, library, seed)
     pictured = {store.view(i).view_id: i for i in indices[:cfg.evaluate.pictures]}
     shown: dict[int, object] = {}  # view index -> the grasps proposed (and executed) there
@@ -143,6 +151,8 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
         from hgc.eval.export import export_attempts
 
         out["grasps_file"] = str(export_attempts(export, hand, result["attempts"]))
+    if labelled_by_request:
+        out["labelled_scene_root"] = labelled_by_request
     return out
 
 

@@ -3,24 +3,35 @@ or of a folder of user meshes.
 
 Layout under the data directory::
 
-    benchmarks/<folder-slug>/objects/     the library imported from a user folder (objects_dir)
-    benchmarks/<name>/scenes/test/        the scenes (``hgc.io.SceneStore(root, "test")``)
+    benchmarks/<folder-slug>/objects/           the library imported from a user folder (objects_dir)
+    benchmarks/<name>/scenes/test/              the scenes (``hgc.io.SceneStore(root, "test")``)
+    benchmarks/<name>/settings.json             what the name's key stands for
+    benchmarks/<name>/labelled/scenes/test/     the same views with labels, made for the oracle
 
-``<name>`` = ``<source>-<layout>-<objects per scene>-seed<seed>``, ``<source>`` being
-``test-split`` or the folder's slug, e.g. ``test-split-dense-10-seed7``. Scene ``k`` draws
+``<name>`` = ``<source>-<layout>-<objects per scene>-seed<seed>-<key>``, ``<source>`` being
+``test-split`` or the folder's slug, e.g. ``test-split-dense-10-seed7-3f2a9c1e``; ``<key>``
+hashes every ``scenes.*`` setting that shapes the scenes (:data:`SHAPING_SETTINGS`) and the
+object pool, so changing one makes new scenes instead of reusing old ones. Scene ``k`` draws
 everything (objects, drop, cameras, noise, point sample) from ``make_rng(seed, "eval",
-<name>, k)``, so it is the same for any number of scenes; views carry no labels (graspable
-and labelled all False, NaN poses). Batches of ``scenes.scenes_per_batch`` scenes are
+<name without its key>, k)``, so it is the same for any number of scenes (and the same as
+before the key was added); views carry no labels (graspable
+and labelled all False, NaN poses) until :func:`label_benchmark` labels them (in-scene
+executions, as the scenes stage does). Batches of ``scenes.scenes_per_batch`` scenes are
 written atomically; a re-run keeps the finished batches that hold the scenes asked for.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from hgc.config import Config
-from hgc.io.scenes import SceneStore, finished_batches, write_scene_batch
+from hgc.io.scenes import SceneStore, batch_lock, finished_batches, remove_partial_writes, write_scene_batch
 from hgc.labels.views import batch_scenes, render_views, settle_objects
 from hgc.objects import MeshImportError, ObjectLibrary, build_library, find_mesh_files
 from hgc.objects.importer import slugify
@@ -29,11 +40,31 @@ from hgc.rng import make_rng
 BENCHMARKS_DIR = "benchmarks"
 SPLIT = "test"  # the split the scenes are stored as (the objects are novel: never trained on)
 TEST_SPLIT_SOURCE = "test-split"  # <source> of scenes made of the library's test split
+LABELLED_DIR = "labelled"  # <benchmark>/labelled: the same views with labels (for the oracle)
+# scenes.* settings that shape a benchmark's scenes (drop, cameras, depth images, clouds) and
+# so key its folder. The others only label scenes or count and batch them: NOT_SHAPING.
+# tests/eval/test_benchmark.py checks that every scenes setting is in exactly one of the two.
+SHAPING_SETTINGS = ("layout", "table_half_extent", "pile_extent", "spread_extent", "region_jitter", "crop_extent",
+                    "crop_margin", "drop_height", "max_settle_time", "settle_speed", "max_resamples", "num_views",
+                    "width", "height", "fovy", "camera_distance", "camera_elevation", "depth_noise", "renderer",
+                    "points_per_view", "workspace")
+NOT_SHAPING = ("train_scenes", "test_scenes", "scenes_per_batch", "objects_per_scene",  # in the name itself
+               "label_radius", "table_negative_rate", "trials_per_object", "max_approach_tilt", "robustness_trials")
+KEY_LENGTH = 8  # hex digits of the settings hash in the folder name
 
 
-def benchmark_name(source: str, layout: str, objects_per_scene: int, seed: int) -> str:
-    """``<source>-<layout>-<objects per scene>-seed<seed>``, the benchmark's folder name."""
-    return f"{source}-{layout}-{objects_per_scene}-seed{seed}"
+def settings_key(cfg: Config, pool: list[str]) -> tuple[str, dict]:
+    """(key, settings): a short hash of the shaping ``scenes.*`` settings and the object pool."""
+    settings = {k: getattr(cfg.scenes, k) for k in SHAPING_SETTINGS}
+    settings = json.loads(json.dumps(settings))  # tuples -> lists, as the file stores them
+    settings["object_pool"] = sorted(pool)
+    digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
+    return digest[:KEY_LENGTH], settings
+
+
+def benchmark_name(source: str, layout: str, objects_per_scene: int, seed: int, key: str) -> str:
+    """``<source>-<layout>-<objects per scene>-seed<seed>-<key>``, the benchmark's folder name."""
+    return f"{source}-{layout}-{objects_per_scene}-seed{seed}-{key}"
 
 
 def library_root(data_dir: str | Path, objects_dir: str | Path | None = None) -> Path:
@@ -132,8 +163,13 @@ def build_eval_scenes(cfg: Config, data_dir: str | Path, seed: int, num_scenes: 
     cfg = scenes_config(cfg, layout, objects_per_scene)
     sc = cfg.scenes
     count = min(sc.objects_per_scene, len(pool))
-    name = benchmark_name(source, sc.layout, count, seed)
+    key, settings = settings_key(cfg, pool)
+    name = benchmark_name(source, sc.layout, count, seed, key)
+    stream = name[:-(KEY_LENGTH + 1)]  # the name without its key: scenes made before the key are drawn again
     root = Path(data_dir) / BENCHMARKS_DIR / name
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "settings.json").write_text(json.dumps({"seed": seed, "objects_per_scene": count, **settings},
+                                                   indent=1) + "\n")
     stored = _stored_scene_ids(root)
     batches = -(-num_scenes // sc.scenes_per_batch)
     for b in range(batches):
@@ -143,10 +179,71 @@ def build_eval_scenes(cfg: Config, data_dir: str | Path, seed: int, num_scenes: 
             continue
         views = []
         for k, scene_id in zip(ks, scene_ids, strict=True):
-            rng = make_rng(seed, "eval", name, k)
+            rng = make_rng(seed, "eval", stream, k)
             ids, records, settled = settle_objects(library, pool, count, sc, rng)
             v = render_views(records, ids, settled, cfg, rng, scene_id)
             views += v
             log(f"{name} scene {k + 1}/{num_scenes}: {len(ids)} objects, {len(v)} views")
         write_scene_batch(root, SPLIT, b, views)
     return str(root), SPLIT
+
+
+def labelled_root(root: str | Path) -> Path:
+    """Where :func:`label_benchmark` stores the labelled copy of the benchmark at ``root``."""
+    return Path(root) / LABELLED_DIR
+
+
+def label_benchmark(cfg: Config, root: str | Path, library_dir: str | Path, log: Callable[[str], None] = print) -> str:
+    """Label a benchmark's stored views on demand, so the oracle can run on any benchmark.
+
+    Each scene's objects get labels from grasps executed in that scene, exactly as the scenes
+    stage labels its scenes (``hgc.labels.label_scene``: proposals from each object's grasp
+    store, FCL filter, execution, checks; ``scenes.trials_per_object`` and
+    ``scenes.robustness_trials`` apply), broadcast to every stored view of the scene
+    (``scenes.label_radius``). Objects without a finished grasp store (a folder of user
+    meshes) get one first, from the grasps stage's own synthesis (``grasps.*``). Random
+    choices come from ``make_rng(run.seed, "benchmark-labels", scene_id)``. Batches are
+    written atomically under their lock; a re-run keeps the finished ones.
+
+    Args: root: the benchmark (``build_eval_scenes``' root). library_dir: its objects' data
+        directory (``library_root``). Returns: the labelled store's root (split ``test``).
+    """
+    from hgc.grasps.synthesis import object_finished, synthesize_stored_object
+    from hgc.hand import load_hand
+    from hgc.labels import broadcast_labels, label_scene
+
+    out = labelled_root(root)
+    if out.exists():
+        remove_partial_writes(out, SPLIT)  # a crashed run's temporary writes (live writers' are left alone)
+    store = SceneStore(root, SPLIT)
+    meta = store.metadata()
+    batches = meta["batch"].to_pylist()
+    library = ObjectLibrary(library_dir)
+    for oid in sorted({oid for i in range(store.num_views) for oid, _ in store.view(i).objects}):
+        if not object_finished(library_dir, oid):
+            log(f"{oid}: no finished grasp store; simulating its single-object grasps first")
+            synthesize_stored_object(str(library_dir), oid, cfg)
+    hand = load_hand(cfg.hand.name)
+    sc = cfg.scenes
+    for b in sorted(set(batches)):
+        with batch_lock(out, SPLIT, b):
+            if b in finished_batches(out, SPLIT):
+                continue
+            views, labels, scene = [], None, None
+            for i in [i for i, bb in enumerate(batches) if bb == b]:
+                v = store.view(i)
+                rng = make_rng(cfg.run.seed, "benchmark-labels", v.scene_id, v.view_id)
+                if v.scene_id != scene:
+                    scene = v.scene_id
+                    records = [library.get(oid) for oid, _ in v.objects]
+                    poses = np.stack([p for _, p in v.objects])
+                    labels, _ = label_scene(library_dir, hand, records, poses, cfg, scene,
+                                            make_rng(cfg.run.seed, "benchmark-labels", scene))
+                    log(f"{scene}: labelled, {sum(int(lab.graspable.sum()) for lab in labels)} (point, type) labels")
+                lab = broadcast_labels(v.points.astype(float), v.object_index, labels, sc.label_radius,
+                                       sc.table_negative_rate, rng)
+                views.append(dataclasses.replace(v, graspable=lab.graspable, positions=lab.positions,
+                                                 quaternions=lab.quaternions, joints=lab.joints,
+                                                 labelled=lab.labelled, scores=lab.scores))
+            write_scene_batch(out, SPLIT, b, views)
+    return str(out)

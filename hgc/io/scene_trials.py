@@ -38,8 +38,8 @@ SCENE_TRIAL_SCHEMA = pa.schema([
     pa.field("lift", pa.float32()),  # m the object rose
     pa.field("steps", pa.int32()),
     # share of the label's executions that lifted, perturbed re-executions included
-    # (hgc.labels.robustness); NaN for trials that are not labels or without robustness trials
-    # (null in tables written before the column existed)
+    # (hgc.labels.robustness); null for trials that are not labels, without robustness trials,
+    # or in tables written before the column existed
     pa.field("robustness", pa.float32()),
 ])
 

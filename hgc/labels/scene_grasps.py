@@ -231,7 +231,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
             ok = outcome == "lifted"
             row, c = props.row[k], int(props.type[k])
             score = float(lift_score(r.lift))
-            robust = np.nan
+            robust = None  # stored as null: not a label, or no robustness trials
             if ok and sc.robustness_trials > 0:
                 robust, _ = robustness(world, d, r.palm_world, c, i, r.joints, world_points[row],
                                        sc.robustness_trials, rng_robust)
@@ -242,7 +242,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
                     depth=float(props.depth[k] - shortfall), angle=float(props.angle[k]),
                     position=r.palm_in_object[:3, 3], quaternion=matrix_to_quat(r.palm_in_object[:3, :3]),
                     joints=r.joints, success=ok, outcome=outcome, lift=float(r.lift), steps=int(r.steps),
-                    robustness=float(robust))
+                    robustness=robust)
             if not ok:
                 continue
             kept += 1

@@ -11,7 +11,8 @@ the hand and a *target* body:
    table (pressed in deeper than ``BLOCK_DEPTH``: a guarded move, so the depth of the
    grasp is where the hand meets the object, not where the candidate said). Contact with
    any other body deeper than ``OBSTACLE_TOLERANCE``, or with the table deeper than
-   ``TABLE_TOLERANCE``, ends the execution as ``collision``.
+   ``TABLE_TOLERANCE``, ends the execution as ``collision``; so does a pre-grasp that
+   already penetrates the target itself deeper than ``OBSTACLE_TOLERANCE``.
 3. **Close**: servo targets = the grasp's joints (or the type's final preset); the fingers
    move until they stall (``close_until_stall``). The state at the stall is the grasp:
    ``joints`` and the palm pose *relative to the target where it is now*
@@ -157,6 +158,12 @@ class GraspExecutor:
         colliding = bool(np.any(dist[table] < -TABLE_TOLERANCE) or np.any(dist[~table & ~tgt] < -OBSTACLE_TOLERANCE))
         return bool(np.any(dist[tgt | table] < -BLOCK_DEPTH)), colliding
 
+    def inside(self, d: mujoco.MjData, body: int) -> bool:
+        """The hand penetrates ``body`` deeper than OBSTACLE_TOLERANCE: a pre-grasp that starts
+        inside its own target (it would fling the object on the first step) is a collision."""
+        other, dist = self.idx.hand_contacts(self.model, d)
+        return bool(np.any(dist[other == body] < -OBSTACLE_TOLERANCE))
+
     def _free_joint(self, body: int) -> tuple[slice, slice]:
         """qpos and qvel slices of ``body``'s free joint."""
         j = self.model.body_jntadr[body]
@@ -190,7 +197,7 @@ class GraspExecutor:
         mujoco.mj_forward(m, d)
         before = body_pose(d, target)
         open_joints = hand.couple(d.qpos[idx.finger_qpos].copy())
-        if approach and self.blocked(d, target)[1]:
+        if approach and (self.blocked(d, target)[1] or self.inside(d, target)):
             return Stall("collision", open_joints, np.eye(4), 0.0, 0, 0)
         axis = palm_pose[:3, 2]
         step = APPROACH_SPEED * m.opt.timestep * APPROACH_CHUNK

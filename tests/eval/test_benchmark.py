@@ -1,5 +1,7 @@
 """Evaluation scenes from a seed: unlabelled views, determinism, resume, user mesh folders and their errors."""
 
+import json
+import re
 import shutil
 from pathlib import Path
 
@@ -8,7 +10,7 @@ import pytest
 import trimesh
 
 from hgc.config import load_config
-from hgc.eval.benchmark import build_eval_scenes, library_root
+from hgc.eval.benchmark import NOT_SHAPING, SHAPING_SETTINGS, build_eval_scenes, library_root
 from hgc.io import SceneStore
 from hgc.objects import MeshImportError, ObjectLibrary, build_library
 
@@ -37,7 +39,10 @@ def _points(root, split):
 def test_scenes_are_unlabelled_and_stored(tiny_library):
     data, cfg = tiny_library
     root, split = build_eval_scenes(cfg, data, seed=3, num_scenes=2, objects_per_scene=2, log=lambda _: None)
-    assert Path(root) == data / "benchmarks" / "test-split-dense-2-seed3" and split == "test"
+    assert Path(root).parent == data / "benchmarks" and split == "test"
+    assert re.fullmatch(r"test-split-dense-2-seed3-[0-9a-f]{8}", Path(root).name)
+    settings = json.loads((Path(root) / "settings.json").read_text())
+    assert settings["depth_noise"] == cfg.scenes.depth_noise and settings["seed"] == 3
     store = SceneStore(root, split)
     assert store.num_views == 2 * cfg.scenes.num_views
     assert len(set(store.metadata()["scene_id"].to_pylist())) == 2
@@ -67,6 +72,25 @@ def test_same_seed_same_points_and_rerun_skips_finished_batches(tiny_library):
     assert not np.array_equal(_points(other, split)[0], first[0])
 
 
+def test_every_scenes_setting_is_classified_and_a_shaping_change_makes_new_scenes(tiny_library):
+    """A benchmark's folder is keyed by every setting that shapes its scenes: change one and the
+    next run builds new scenes (other points); a labelling-only setting reuses them."""
+    from hgc.config import ScenesConfig
+
+    assert set(SHAPING_SETTINGS) | set(NOT_SHAPING) == set(ScenesConfig.model_fields)
+    assert not set(SHAPING_SETTINGS) & set(NOT_SHAPING)
+    data, cfg = tiny_library
+    quiet = {"log": lambda _: None}
+    base, _ = build_eval_scenes(cfg, data, seed=8, num_scenes=1, objects_per_scene=2, **quiet)
+    noisier = cfg.replace(scenes=cfg.scenes.replace(depth_noise=0.003))
+    other, _ = build_eval_scenes(noisier, data, seed=8, num_scenes=1, objects_per_scene=2, **quiet)
+    assert other != base
+    assert not np.array_equal(_points(other, "test")[0], _points(base, "test")[0])
+    labelling = cfg.replace(scenes=cfg.scenes.replace(trials_per_object=7, robustness_trials=2))
+    same, _ = build_eval_scenes(labelling, data, seed=8, num_scenes=1, objects_per_scene=2, **quiet)
+    assert same == base
+
+
 def _open_box_mm(path):
     """A scanned-like object: a 60 x 40 x 80 mm box, subdivided, its top side missing (not watertight)."""
     m = trimesh.creation.box((60.0, 40.0, 80.0)).subdivide().subdivide()
@@ -85,7 +109,7 @@ def test_folder_of_user_meshes_imports_and_renders(tmp_path):
     data = tmp_path / "data"
     root, split = build_eval_scenes(cfg, data, seed=0, num_scenes=1, objects_dir=folder, layout="structured",
                                     log=lambda _: None)
-    assert Path(root).name == "my_scans-structured-2-seed0"
+    assert re.fullmatch(r"my_scans-structured-2-seed0-[0-9a-f]{8}", Path(root).name)
     lib = ObjectLibrary(library_root(data, folder))
     assert lib.root == data / "benchmarks" / "my_scans"
     assert lib.ids("test") == ["my_scans_ball", "my_scans_cup"]
@@ -122,3 +146,35 @@ def test_corrupt_mesh_is_a_clear_error_naming_the_file(tmp_path):
     (folder / "broken.obj").write_text("v 0 0 0\nv 0.1 0 nan\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 2 4\n")
     with pytest.raises(MeshImportError, match=r"broken\.obj: .*non-finite coordinates"):
         build_eval_scenes(smoke_config(), tmp_path / "data", 0, 1, objects_dir=folder, log=lambda _: None)
+
+
+def test_a_pregrasp_inside_its_own_target_is_a_collision(tiny_library):
+    """The open hand placed so that its pre-grasp sits inside the target: MuJoCo reports the
+    hand penetrating it (the independent measure), and the execution ends as a collision
+    before any step instead of flinging the object."""
+    import mujoco
+
+    from hgc.geometry import make_pose
+    from hgc.hand import load_hand
+    from hgc.sim.execution import APPROACH_DISTANCE, OBSTACLE_TOLERANCE, pregrasp_pose
+    from hgc.sim.hand_state import hand_contact_rows
+    from hgc.sim.scene_grasp import SceneGraspWorld
+
+    data, cfg = tiny_library
+    lib = ObjectLibrary(data)
+    rec = lib.get(lib.ids("test")[0])
+    rest = np.eye(4)
+    rest[2, 3] = 0.3  # held in the air, far from the table: only the target can be hit
+    hand = load_hand()
+    world = SceneGraspWorld(hand, [rec], rest[None], cfg.scenes.table_half_extent)
+    down = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])  # palm +z (the approach) points down
+    centre = rest[:3, 3]
+    palm = make_pose(down, centre + down[:, 2] * APPROACH_DISTANCE)  # its pre-grasp lies at the object's centre
+    d = mujoco.MjData(world.model)
+    mujoco.mj_copyData(d, world.model, world._start)
+    world.idx.place(d, pregrasp_pose(palm), hand.grasp_type(0).init)
+    mujoco.mj_forward(world.model, d)
+    rows, other, _ = hand_contact_rows(world.model, d, world.idx.hand_body)
+    assert np.any(d.contact.dist[rows[other == world.object_bodies[0]]] < -OBSTACLE_TOLERANCE)
+    res = world.execute(mujoco.MjData(world.model), palm, 0, 0)
+    assert res.outcome == "collision" and res.approached == 0.0

@@ -110,10 +110,13 @@ def check_training_run(uri: str) -> None:
 
 FEW = ["--set", "evaluate.pictures=0"]  # pictures: the hgc run's only (checked in check_tracking_ui)
 # (method, extra options) of flows.evaluate on the smoke job's data: the default run checks the
-# trained model and the oracle; the slow test the planner, the placed mode, user meshes, clearing.
-EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", FEW))
+# trained model, the oracle, and the oracle on new scenes (labelled on demand); the slow test the
+# planner, the placed mode, user meshes (the oracle there after synthesizing their grasps), clearing.
+EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", FEW),
+               ("oracle", ["--seed", "3", "--scenes", "1", *FEW]))
 MORE_EVALUATIONS = (("graspit", FEW), ("oracle", ["--mode", "placed", *FEW]),
-                    ("hgc", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]))
+                    ("hgc", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]),
+                    ("oracle", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]))
 
 
 @pytest.mark.slow
@@ -163,6 +166,9 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
             assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] >= 0.5
         if "--objects-dir" in extra:
             assert res["objects"] >= 2 and "benchmarks" in res["scene_root"]
+        if method == "oracle" and ("--seed" in extra or "--objects-dir" in extra):  # new scenes, labelled on demand
+            assert res["labelled_scene_root"].endswith("labelled") and res["attempts"] > 0
+            assert res["success_rate"] >= 0.8, res["success_rate"]  # its labels lifted when they were made
     assert len(client.search_runs([exp.experiment_id])) == before + len(runs)  # one MLflow run each
 
 
