@@ -115,9 +115,7 @@ def main() -> None:
     if store.num_views == 0:
         sys.exit(f"{args.data_dir}: no {args.split} views; make them with "
                  f"`python -m flows.scenes --data-dir {args.data_dir}`")
-    ids = store.metadata()["scene_id"].to_pylist()
-    keep = set(sorted(set(ids))[:args.scenes])
-    indices = [i for i, s in enumerate(ids) if s in keep]
+    indices = store.first_scenes(args.scenes)
     hand, library = load_hand(cfg.hand.name), ObjectLibrary(args.data_dir)
     if args.checkpoint is not None:  # the model with the evaluation's selection (flows.evaluate)
         from flows.evaluate import make_method

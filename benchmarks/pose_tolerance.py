@@ -69,9 +69,7 @@ def main() -> None:
     if store.num_views == 0:
         sys.exit(f"{args.data_dir}: no {args.split} views; make them with "
                  f"`python -m flows.scenes --data-dir {args.data_dir}`")
-    ids = store.metadata()["scene_id"].to_pylist()
-    keep = set(sorted(set(ids))[:args.scenes])
-    indices = [i for i, s in enumerate(ids) if s in keep]
+    indices = store.first_scenes(args.scenes)
     hand, library = load_hand(cfg.hand.name), ObjectLibrary(args.data_dir)
     rows = []
     t0 = time.perf_counter()
@@ -90,7 +88,8 @@ def main() -> None:
         print(f"{label:16s} {r['attempts']:4d} attempts  SR {100 * r['success_rate']:5.1f}% "
               f"[{100 * lo:4.1f}, {100 * hi:4.1f}]  {r['outcomes']}", flush=True)
     sr = {r["perturbation"]: round(r["success_rate"], 3) for r in rows}
-    print(json.dumps({"split": args.split, "scenes": len(keep), "views": len(indices), "mode": cfg.evaluate.mode,
+    scenes = len({store.metadata()["scene_id"][i].as_py() for i in indices})
+    print(json.dumps({"split": args.split, "scenes": scenes, "views": len(indices), "mode": cfg.evaluate.mode,
                       "seconds": round(time.perf_counter() - t0, 1), "success_rate": sr,
                       "rows": rows}))
 

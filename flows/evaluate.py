@@ -84,9 +84,7 @@ def evaluation_views(root: str, scenes: int | None) -> tuple[SceneStore, list[in
     if store.num_views == 0:
         raise FileNotFoundError(f"{root}: no test-split views; make them with `python -m flows.scenes` "
                                 f"or pass --seed to build new evaluation scenes")
-    ids = store.metadata()["scene_id"].to_pylist()
-    keep = set(sorted(set(ids))[:scenes] if scenes else ids)
-    return store, [i for i, s in enumerate(ids) if s in keep]
+    return store, store.first_scenes(scenes)
 
 
 def make_method(cfg: Config, method: str, checkpoint: str | None, library: ObjectLibrary, seed: int):

@@ -291,6 +291,12 @@ class SceneStore:
         """One row per view of the finished batches (VIEW_SCHEMA), in view order."""
         return self._meta
 
+    def first_scenes(self, scenes: int | None = None) -> list[int]:
+        """Indices of the views of the first ``scenes`` scenes in scene-id order (None or 0: every view)."""
+        ids = self._meta["scene_id"].to_pylist()
+        keep = set(sorted(set(ids))[:scenes] if scenes else ids)
+        return [i for i, s in enumerate(ids) if s in keep]
+
     def batches_done(self, split: str | None = None) -> set[int]:
         """Finished batches of ``split`` on disk now (the store's split when it has only one)."""
         if split is None:

@@ -187,3 +187,15 @@ def test_contract_checker_accepts_the_store(tmp_path, repo_root):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "scenes: 2 views" in r.stdout
+
+
+def test_first_scenes_selects_whole_scenes_in_scene_order(tmp_path):
+    """Views of the first N scenes by scene id, however the batches were written."""
+    write_scene_batch(tmp_path, "train", 1, batch_of("train", 1, [5, 6, 7]))  # scenes train-00100, train-00101
+    write_scene_batch(tmp_path, "train", 0, batch_of("train", 0, [10, 12]))  # scene train-00000
+    store = SceneStore(tmp_path, "train")
+    scene = store.metadata()["scene_id"].to_pylist()
+    assert [scene[i] for i in store.first_scenes(1)] == ["train-00000"] * 2
+    assert [scene[i] for i in store.first_scenes(2)] == ["train-00000"] * 2 + ["train-00100"] * 2
+    assert store.first_scenes(None) == store.first_scenes(0) == list(range(5))
+    assert store.first_scenes(9) == list(range(5))
