@@ -42,7 +42,7 @@ from hgc.eval.methods import oracle_method  # noqa: E402
 from hgc.eval.protocol import evaluate_views  # noqa: E402
 from hgc.grasps.perturbation import KINDS, perturbed_method  # noqa: E402
 from hgc.hand import load_hand  # noqa: E402
-from hgc.io import SceneStore  # noqa: E402
+from hgc.io.scenes import stored_views  # noqa: E402
 from hgc.objects import ObjectLibrary  # noqa: E402
 from hgc.sim.execution import HOLD_SQUEEZE  # noqa: E402
 from hgc.sim.scene_grasp import CHUNK  # noqa: E402
@@ -111,11 +111,10 @@ def main() -> None:
     args = ap.parse_args()
     cfg = load_config(args.config)
     knobs = parse_physics(args.physics)
-    store = SceneStore(args.data_dir, args.split)
-    if store.num_views == 0:
-        sys.exit(f"{args.data_dir}: no {args.split} views; make them with "
-                 f"`python -m flows.scenes --data-dir {args.data_dir}`")
-    indices = store.first_scenes(args.scenes)
+    try:
+        store, indices = stored_views(args.data_dir, args.split, args.scenes)
+    except FileNotFoundError as e:
+        sys.exit(str(e))
     hand, library = load_hand(cfg.hand.name), ObjectLibrary(args.data_dir)
     if args.checkpoint is not None:  # the model with the evaluation's selection (flows.evaluate)
         from flows.evaluate import make_method

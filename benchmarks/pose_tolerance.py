@@ -34,7 +34,7 @@ from hgc.eval.methods import oracle_method  # noqa: E402
 from hgc.eval.protocol import evaluate_views  # noqa: E402
 from hgc.grasps.perturbation import perturbed_method  # noqa: E402
 from hgc.hand import load_hand  # noqa: E402
-from hgc.io import SceneStore  # noqa: E402
+from hgc.io.scenes import stored_views  # noqa: E402
 from hgc.objects import ObjectLibrary  # noqa: E402
 
 # (label, kind, amount): the perturbations of issue 17's table
@@ -65,11 +65,10 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0, help="seeds the perturbations' random directions")
     args = ap.parse_args()
     cfg = load_config(args.config)
-    store = SceneStore(args.data_dir, args.split)
-    if store.num_views == 0:
-        sys.exit(f"{args.data_dir}: no {args.split} views; make them with "
-                 f"`python -m flows.scenes --data-dir {args.data_dir}`")
-    indices = store.first_scenes(args.scenes)
+    try:
+        store, indices = stored_views(args.data_dir, args.split, args.scenes)
+    except FileNotFoundError as e:
+        sys.exit(str(e))
     hand, library = load_hand(cfg.hand.name), ObjectLibrary(args.data_dir)
     rows = []
     t0 = time.perf_counter()

@@ -42,7 +42,7 @@ from hgc.eval.protocol import MODES, evaluate_views, summarize
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.io.objects import OBJECTS_DIR
-from hgc.io.scenes import SCENES_DIR
+from hgc.io.scenes import SCENES_DIR, stored_views
 from hgc.objects import ObjectLibrary
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model
 
@@ -80,11 +80,7 @@ def write_results(out: dict, path: str | Path) -> Path:
 
 def evaluation_views(root: str, scenes: int | None) -> tuple[SceneStore, list[int]]:
     """The test-split store under ``root`` and the view indices of its first ``scenes`` scenes."""
-    store = SceneStore(root, "test")
-    if store.num_views == 0:
-        raise FileNotFoundError(f"{root}: no test-split views; make them with `python -m flows.scenes` "
-                                f"or pass --seed to build new evaluation scenes")
-    return store, store.first_scenes(scenes)
+    return stored_views(root, "test", scenes, hint="pass --seed to build new evaluation scenes")
 
 
 def make_method(cfg: Config, method: str, checkpoint: str | None, library: ObjectLibrary, seed: int):

@@ -98,3 +98,15 @@ def grasp_library(tmp_path_factory):
     for f in futures:
         f.result()
     return root, cfg
+
+
+def settled_scene(root, cfg, rng):
+    """(records, poses): ``scenes.objects_per_scene`` distinct objects of the library at ``root``,
+    dropped on the table and settled (``hgc.sim.drop.settle``), drawn from ``rng``."""
+    from hgc.objects import ObjectLibrary
+    from hgc.sim.drop import settle
+
+    lib = ObjectLibrary(root)
+    ids = rng.choice(lib.ids(), size=cfg.scenes.objects_per_scene, replace=False)
+    records = [lib.get(i) for i in ids]
+    return records, settle(records, cfg.scenes, rng).poses

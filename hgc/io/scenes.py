@@ -331,3 +331,17 @@ class SceneStore:
         """Every view, in order."""
         for i in range(self.num_views):
             yield self.view(i)
+
+
+def stored_views(root: str | Path, split: str, scenes: int | None = None,
+                 hint: str = "") -> tuple[SceneStore, list[int]]:
+    """The store of ``split`` under ``root`` and the view indices of its first ``scenes`` scenes (None: all).
+
+    Raises: FileNotFoundError when the split has no views, naming the command that makes them
+        (and ``hint``, another way, when given).
+    """
+    store = SceneStore(root, split)
+    if store.num_views == 0:
+        raise FileNotFoundError(f"{root}: no {split}-split views; make them with `python -m flows.scenes "
+                                f"--data-dir {root}`" + (f" or {hint}" if hint else ""))
+    return store, store.first_scenes(scenes)

@@ -8,19 +8,15 @@ from hgc.eval.drops import LiftTrace, contact_forces_on, stall_state
 from hgc.geometry import make_pose, quat_to_matrix
 from hgc.hand import load_hand
 from hgc.labels import label_scene
-from hgc.objects import ObjectLibrary
-from hgc.sim.drop import settle
 from hgc.sim.scene_grasp import SceneGraspWorld
+from tests.conftest import settled_scene
 
 
 @pytest.fixture(scope="module")
 def labelled_scene(grasp_library):
     root, cfg = grasp_library
-    lib = ObjectLibrary(root)
     rng = np.random.default_rng(21)
-    ids = rng.choice(lib.ids(), size=cfg.scenes.objects_per_scene, replace=False)
-    records = [lib.get(i) for i in ids]
-    poses = settle(records, cfg.scenes, rng).poses
+    records, poses = settled_scene(root, cfg, rng)
     hand = load_hand()
     labels, _ = label_scene(root, hand, records, poses, cfg, "drops-0", rng)
     world = SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent)

@@ -8,7 +8,7 @@ import pytest
 
 from hgc.geometry.transforms import make_pose, quat_to_matrix
 from hgc.io import SceneStore, SceneView, finished_batches, write_scene_batch
-from hgc.io.scenes import POINT_ARRAYS, batch_paths, remove_partial_writes
+from hgc.io.scenes import POINT_ARRAYS, batch_paths, remove_partial_writes, stored_views
 from hgc.rng import make_rng
 
 CONTRACT = "checks/contract.py"
@@ -199,3 +199,11 @@ def test_first_scenes_selects_whole_scenes_in_scene_order(tmp_path):
     assert [scene[i] for i in store.first_scenes(2)] == ["train-00000"] * 2 + ["train-00100"] * 2
     assert store.first_scenes(None) == store.first_scenes(0) == list(range(5))
     assert store.first_scenes(9) == list(range(5))
+
+
+def test_stored_views_of_an_empty_split_name_the_command(tmp_path):
+    write_scene_batch(tmp_path, "train", 0, batch_of("train", 0, [10, 12]))
+    store, indices = stored_views(tmp_path, "train", 1)
+    assert indices == [0, 1] and store.num_views == 2
+    with pytest.raises(FileNotFoundError, match=r"no test-split views.*flows\.scenes.*or pass --seed"):
+        stored_views(tmp_path, "test", hint="pass --seed")

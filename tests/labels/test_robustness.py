@@ -12,9 +12,8 @@ from hgc.io.grasps import read_object_grasps
 from hgc.labels import label_scene
 from hgc.labels.robustness import PERTURBATIONS, perturbed_palms, robustness
 from hgc.labels.scene_grasps import surface_points
-from hgc.objects import ObjectLibrary
-from hgc.sim.drop import settle
 from hgc.sim.scene_grasp import SceneGraspWorld
+from tests.conftest import settled_scene
 
 TRIALS = 2  # perturbed executions per label in these tests: one in-plane turn, one tilt
 
@@ -40,11 +39,7 @@ def test_perturbed_palms_cycle_through_the_named_errors():
 def robust_scene(grasp_library):
     """One settled scene of the fixture library labelled twice: without and with robustness trials."""
     root, cfg = grasp_library
-    lib = ObjectLibrary(root)
-    rng = np.random.default_rng(5)
-    ids = rng.choice(lib.ids(), size=cfg.scenes.objects_per_scene, replace=False)
-    records = [lib.get(i) for i in ids]
-    poses = settle(records, cfg.scenes, rng).poses
+    records, poses = settled_scene(root, cfg, np.random.default_rng(5))
     hand = load_hand()
     plain = label_scene(root, hand, records, poses, cfg, "robust-0", np.random.default_rng(9))
     scored_cfg = cfg.model_copy(update={"scenes": cfg.scenes.model_copy(update={"robustness_trials": TRIALS})})

@@ -9,11 +9,10 @@ from hgc.hand import load_hand
 from hgc.labels import broadcast_labels, label_scene
 from hgc.labels.broadcast import broadcast_labels_reference
 from hgc.labels.scene_grasps import ObjectLabels, table_fcl
-from hgc.objects import ObjectLibrary
 from hgc.objects.collision import fcl_objects
-from hgc.sim.drop import settle
 from hgc.sim.execution import TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import SceneGraspWorld
+from tests.conftest import settled_scene
 
 LIFT_RATE = 0.8  # labelled grasps executed again in their scene (approach, close, lift) that lift
 
@@ -22,16 +21,13 @@ LIFT_RATE = 0.8  # labelled grasps executed again in their scene (approach, clos
 def scenes(grasp_library):
     """Six settled, labelled scenes of the fixture library's objects."""
     root, cfg = grasp_library
-    lib = ObjectLibrary(root)
     hand = load_hand()
     rng = np.random.default_rng(11)
     out = []
     for _ in range(6):
-        ids = rng.choice(lib.ids(), size=cfg.scenes.objects_per_scene, replace=False)
-        records = [lib.get(i) for i in ids]
-        s = settle(records, cfg.scenes, rng)
-        labels, trials = label_scene(root, hand, records, s.poses, cfg, f"test-{len(out)}", rng)
-        out.append((records, s.poses, labels, trials))
+        records, poses = settled_scene(root, cfg, rng)
+        labels, trials = label_scene(root, hand, records, poses, cfg, f"test-{len(out)}", rng)
+        out.append((records, poses, labels, trials))
     return hand, cfg, out
 
 
