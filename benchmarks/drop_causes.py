@@ -131,12 +131,9 @@ def main() -> None:
         source += f", perturbed {args.perturb}"
 
     traced: list[dict] = []
-    changed: set[int] = set()
 
     def observe(world, view, o):
-        if id(world) not in changed:
-            apply_physics(world.model, world.idx, knobs)
-            changed.add(id(world))
+        apply_physics(world.model, world.idx, knobs)  # sets values: the same for every attempt of a scene
         trace = LiftTrace(world.model, world.idx)
         row = {"trace": trace, "world": world}
 

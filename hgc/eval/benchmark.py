@@ -62,9 +62,11 @@ def settings_key(cfg: Config, pool: list[str]) -> tuple[str, dict]:
     return digest[:KEY_LENGTH], settings
 
 
-def benchmark_name(source: str, layout: str, objects_per_scene: int, seed: int, key: str) -> str:
-    """``<source>-<layout>-<objects per scene>-seed<seed>-<key>``, the benchmark's folder name."""
-    return f"{source}-{layout}-{objects_per_scene}-seed{seed}-{key}"
+def benchmark_name(source: str, layout: str, objects_per_scene: int, seed: int, key: str | None) -> str:
+    """``<source>-<layout>-<objects per scene>-seed<seed>-<key>``, the benchmark's folder name
+    (``key`` None: the name without it, which names the scenes' random stream)."""
+    name = f"{source}-{layout}-{objects_per_scene}-seed{seed}"
+    return name if key is None else f"{name}-{key}"
 
 
 def library_root(data_dir: str | Path, objects_dir: str | Path | None = None) -> Path:
@@ -165,7 +167,7 @@ def build_eval_scenes(cfg: Config, data_dir: str | Path, seed: int, num_scenes: 
     count = min(sc.objects_per_scene, len(pool))
     key, settings = settings_key(cfg, pool)
     name = benchmark_name(source, sc.layout, count, seed, key)
-    stream = name[:-(KEY_LENGTH + 1)]  # the name without its key: scenes made before the key are drawn again
+    stream = benchmark_name(source, sc.layout, count, seed, None)  # as before the key: the same scenes drawn
     root = Path(data_dir) / BENCHMARKS_DIR / name
     root.mkdir(parents=True, exist_ok=True)
     (root / "settings.json").write_text(json.dumps({"seed": seed, "objects_per_scene": count, **settings},
@@ -219,7 +221,7 @@ def label_benchmark(cfg: Config, root: str | Path, library_dir: str | Path, log:
     meta = store.metadata()
     batches = meta["batch"].to_pylist()
     library = ObjectLibrary(library_dir)
-    for oid in sorted({oid for i in range(store.num_views) for oid, _ in store.view(i).objects}):
+    for oid in sorted({oid for ids in meta["object_ids"].to_pylist() for oid in ids}):
         if not object_finished(library_dir, oid):
             log(f"{oid}: no finished grasp store; simulating its single-object grasps first")
             synthesize_stored_object(str(library_dir), oid, cfg)

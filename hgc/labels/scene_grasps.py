@@ -238,7 +238,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
                 score = robust
             shortfall = APPROACH_DISTANCE - r.approached
             _append(trials, scene_id=scene_id, object_index=i, object_id=rec.object_id, source=props.source[k],
-                    point_id=int(point_ids[props.row[k]]), type=int(props.type[k]),
+                    point_id=int(point_ids[row]), type=c,
                     depth=float(props.depth[k] - shortfall), angle=float(props.angle[k]),
                     position=r.palm_in_object[:3, 3], quaternion=matrix_to_quat(r.palm_in_object[:3, :3]),
                     joints=r.joints, success=ok, outcome=outcome, lift=float(r.lift), steps=int(r.steps),
