@@ -94,7 +94,8 @@ train:
 evaluate:
   per_object: 2            # grasps executed per object and view (paper: top 2)
   scenes: 5                # test scenes the main job (and flows.evaluate without --scenes) uses; 0 = all
-  mode: approach           # placed: the paper's looser mode (hand placed at the pose, no approach)
+  mode: approach           # placed: the paper's looser mode (no approach); dexgraspbench: its triple and force test
+  friction: null           # sliding friction of hand and objects (null: as built, 1.0, or the protocol's)
   pregrasp_check: true     # drop HGC-Net grasps whose open hand at the pre-grasp pose holds cloud points
   pregrasp_clearance: 0.002
   sweep_check: true        # also the way in and the closed hand, against the table and other objects
@@ -105,6 +106,7 @@ evaluate:
   max_candidates: 10000
   joint_head: true         # false: ignore the predicted joints, close toward the final preset (ablation)
   graspit_proposals: 360   # per scene (paper: 360)
+  graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)
   clearing_scenes: 2       # per (layout, object count)
   clearing_counts: [4, 8, 12]
   pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run

@@ -2,7 +2,8 @@
 
     python -m flows.evaluate [--config ...] [--checkpoint PATH|models:/NAME/VERSION]
         [--method hgc|graspit|oracle|random] [--scenes N] [--seed S] [--objects-dir DIR]
-        [--mode approach|placed] [--clearing] [--out results.json]
+        [--mode approach|placed|dexgraspbench[,...]] [--friction MU[,...]] [--clearing]
+        [--out results.json]
 
 Scenes:
 - default: the stored test split in ``--data-dir`` (``python -m flows.scenes``, seed
@@ -14,7 +15,11 @@ Scenes:
 ``--scenes N`` uses N scenes (default ``evaluate.scenes``; 0 = every stored one).
 
 Per view and object the best ``evaluate.per_object`` grasps are executed by the data
-stages' execution (``hgc.eval.protocol``; ``--mode placed``: the paper's looser mode).
+stages' execution (``hgc.eval.protocol``; ``--mode placed``: the paper's looser mode,
+``--mode dexgraspbench``: DexGraspBench's triple and force test). Several modes and
+frictions (``--mode approach,dexgraspbench --friction 0.3,1.0``) judge the same grasps,
+proposed once per view, under every combination: one MLflow run and one row each, listed
+in the JSON's ``protocols``; the top-level figures are the first combination's.
 Prints a table, writes JSON (``method``, ``success_rate``, ``completion_rate``,
 ``interpenetration_cm3``, ``time_per_view_s``, ``attempts``, ``objects``, ``scenes``, the
 grasp figures and per type), the grasps as pre-grasp / grasp / squeeze triples (``.npz``
@@ -98,7 +103,7 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
     if method == "graspit":
         from hgc.eval.graspit import graspit_method
 
-        return graspit_method(hand, library, seed, proposals=ev.graspit_proposals)
+        return graspit_method(hand, library, seed, proposals=ev.graspit_proposals, steps=ev.graspit_steps)
     if method == "oracle":
         return methods.oracle_method()
     from hgc.grasps.encoding import GraspCodec
@@ -106,9 +111,48 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
     return methods.random_method(GraspCodec.from_hand(hand), seed)
 
 
+Protocol = tuple[str, float | None]  # (evaluate.mode, evaluate.friction)
+
+
+def protocols_of(cfg: Config, modes: str | None = None, frictions: str | None = None) -> list[Protocol]:
+    """Every (mode, friction) of comma-separated ``modes`` x ``frictions`` (None: the config's one)."""
+    ms = [m.strip() for m in modes.split(",")] if modes else [cfg.evaluate.mode]
+    for m in ms:
+        if m not in MODES:
+            raise ValueError(f"--mode {m}: use one or more of {', '.join(MODES)}, comma-separated")
+    if frictions:
+        try:
+            fs = [float(f) for f in frictions.split(",")]
+        except ValueError:
+            raise ValueError(f"--friction {frictions}: comma-separated numbers > 0, e.g. 0.3,0.5,0.7,1.0") from None
+        if any(not f > 0 for f in fs):
+            raise ValueError(f"--friction {frictions}: every friction must be > 0")
+    else:
+        fs = [cfg.evaluate.friction]
+    return [(m, f) for m in ms for f in fs]
+
+
+def protocol_name(mode: str, friction: float | None) -> str:
+    return mode if friction is None else f"{mode}, friction {friction:g}"
+
+
+def memoized(propose):
+    """``propose`` asked once per view (by view id): later protocols judge the same grasps."""
+    seen: dict[str, object] = {}
+
+    def once(view):
+        if view.view_id not in seen:
+            seen[view.view_id] = propose(view)
+        return seen[view.view_id]
+    return once
+
+
 @task(task_run_name="evaluate-{method}")
 def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
-                  scenes: int | None, seed: int, export: str | None, pictures_dir: str) -> dict:
+                  scenes: int | None, seed: int, export: str | None, pictures_dir: str,
+                  protocols: list[Protocol] | None = None) -> list[dict]:
+    """One summary per protocol (default: the config's mode and friction), the same grasps judged by each."""
+    protocols = protocols or [(cfg.evaluate.mode, cfg.evaluate.friction)]
     hand = load_hand(cfg.hand.name)
     store, indices = evaluation_views(scene_root, scenes)
     library = ObjectLibrary(library_root)
@@ -122,7 +166,7 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
         labelled_by_request = scene_root
     else:
         labelled_by_request = None
-    method_propose = make_method(cfg, method, checkpoint, library, seed)
+    method_propose = memoized(make_method(cfg, method, checkpoint, library, seed))
     pictured = {store.view(i).view_id: i for i in indices[:cfg.evaluate.pictures]}
     shown: dict[int, object] = {}  # view index -> the grasps proposed (and executed) there
 
@@ -132,9 +176,17 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
             shown[pictured[view.view_id]] = grasps
         return grasps
 
-    result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
-                            per_object=cfg.evaluate.per_object, mode=cfg.evaluate.mode, log=print)
-    out = summarize(method, result, hand.type_names)
+    outs, first = [], None
+    for mode, friction in protocols:
+        print(f"protocol {protocol_name(mode, friction)}", flush=True)
+        result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
+                                per_object=cfg.evaluate.per_object, mode=mode, friction=friction, log=print)
+        if first is None:
+            first = result
+        else:  # proposed once, in the first protocol: that is the method's time
+            result["propose_s"] = first["propose_s"]
+        outs.append(summarize(method, result, hand.type_names))
+    out, result = outs[0], first
     if shown:
         from hgc.eval.pictures import view_pictures
 
@@ -146,8 +198,9 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
 
         out["grasps_file"] = str(export_attempts(export, hand, result["attempts"]))
     if labelled_by_request:
-        out["labelled_scene_root"] = labelled_by_request
-    return out
+        for o in outs:
+            o["labelled_scene_root"] = labelled_by_request
+    return outs
 
 
 @task(task_run_name="clearing-{method}")
@@ -179,21 +232,29 @@ def _track(tracking_uri: str, method: str, params: dict, out: dict, files: list[
 def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
                   scenes: int | None = None, seed: int | None = None, objects_dir: str | None = None,
                   export: str | None = None, tracking_uri: str = DEFAULT_TRACKING_URI,
-                  pictures_dir: str | None = None) -> dict:
+                  pictures_dir: str | None = None, protocols: list[Protocol] | None = None) -> dict:
+    """The evaluation; returns the first protocol's summary, every protocol's in ``protocols``
+    (each with its ``mlflow_run_id``)."""
     scenes = scene_count(cfg, scenes)
     pictures_dir = pictures_dir or tempfile.mkdtemp(prefix="hgc-pictures-")
     location = storage.pulled(data_dir, *READS)  # a remote data_dir: work on its local mirror
     scene_root, library_root = evaluation_scenes(cfg, str(location.local), scenes, seed, objects_dir)
     method_seed = cfg.run.seed if seed is None else seed
-    out = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export, pictures_dir)
+    outs = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export, pictures_dir,
+                         protocols)
     storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
-    out["scene_root"] = scene_root
-    params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"], "views": out["views"],
-              "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "", "mode": cfg.evaluate.mode,
-              "evaluate": cfg.to_dict()["evaluate"]}
-    files = ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])]
-    out["mlflow_run_id"] = _track(tracking_uri, method, params, out, files)
-    return out
+    for n, out in enumerate(outs):
+        out["scene_root"] = scene_root
+        params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"],
+                  "views": out["views"], "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "",
+                  "mode": out["mode"], "friction": out["friction"] if out["friction"] is not None else "as built",
+                  "evaluate": cfg.to_dict()["evaluate"]}
+        files = [] if n else ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])]
+        out["mlflow_run_id"] = _track(tracking_uri, method, params, out, files)
+    first = dict(outs[0])
+    if len(outs) > 1:
+        first["protocols"] = outs
+    return first
 
 
 @flow(name="hgc-clearing")
@@ -222,7 +283,8 @@ def _ci(out: dict, key: str) -> str:
 
 def table(out: dict) -> str:
     """The evaluation's figures as text: one summary line, a row per type, the outcomes."""
-    lines = [f"method {out['method']} ({out.get('mode', 'approach')}): SR {_rate(out['success_rate'])}"
+    protocol = protocol_name(out.get("mode", "approach"), out.get("friction"))
+    lines = [f"method {out['method']} ({protocol}): SR {_rate(out['success_rate'])}"
              f"{_ci(out, 'success_rate')}  CR {_rate(out['completion_rate'])}{_ci(out, 'completion_rate')}  "
              f"({out['attempts']} attempts, {out['objects']} view-objects, "
              f"{out['views']} views, {out['scenes']} scenes, {out['time_per_view_s']:.3f} s per view to propose)",
@@ -251,8 +313,10 @@ def clearing_table(out: dict) -> str:
 def main(args: StageArgs) -> None:
     x = args.extra
     cfg = args.config
-    if x.mode:
-        cfg = cfg.replace(evaluate=cfg.evaluate.replace(mode=x.mode))
+    protocols = protocols_of(cfg, x.mode, x.friction)
+    if x.clearing and len(protocols) > 1:
+        raise ValueError("--clearing runs one protocol: give one --mode and at most one --friction")
+    cfg = cfg.replace(evaluate=cfg.evaluate.replace(mode=protocols[0][0], friction=protocols[0][1]))
     if x.objects_dir and not Path(x.objects_dir).is_dir():
         raise FileNotFoundError(f"--objects-dir {x.objects_dir}: not a folder of meshes (.obj/.stl/.ply)")
     storage.pulled(args.data_url, *READS)  # a remote --data-dir: into its mirror, for the checks below
@@ -270,8 +334,9 @@ def main(args: StageArgs) -> None:
         export = str(Path(x.out).with_suffix(".npz")) if x.out else None
         pictures = str(Path(x.out).with_name(f"{Path(x.out).stem}-pictures")) if x.out else None
         out = evaluate_flow(cfg, args.data_url, x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
-                            args.tracking_uri, pictures)
-        print(table(out))
+                            args.tracking_uri, pictures, protocols)
+        for one in out.get("protocols", [out]):
+            print(table(one))
     if x.out:
         write_results(out, x.out)
         print(f"results: {x.out}" + (f", grasps: {out['grasps_file']}" if out.get("grasps_file") else ""))
@@ -286,8 +351,12 @@ def build_parser():
     p.add_argument("--seed", type=int, default=None,
                    help="build new test scenes from this seed (default: the stored test split)")
     p.add_argument("--objects-dir", default=None, help="a folder of user meshes (.obj/.stl/.ply) to build scenes of")
-    p.add_argument("--mode", default=None, choices=MODES,
-                   help="approach (default) or placed: the paper's looser mode (evaluate.mode)")
+    p.add_argument("--mode", default=None,
+                   help="protocol(s), comma-separated: approach (default, ours), placed (the paper's looser "
+                        "mode), dexgraspbench (its triple and force test) (evaluate.mode)")
+    p.add_argument("--friction", default=None,
+                   help="sliding friction of hand and objects, comma-separated for a sweep, e.g. 0.3,0.5,0.7,1.0 "
+                        "(evaluate.friction; default: as built, 1.0, or the protocol's)")
     p.add_argument("--clearing", action="store_true",
                    help="the sequential clearing mode (evaluate.clearing_*) instead of the per-view protocol")
     p.add_argument("--out", default=None, help="write the results as JSON here (grasp triples beside it, .npz)")

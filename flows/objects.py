@@ -84,9 +84,12 @@ def main(args: StageArgs) -> None:
     print(summary)
 
 
+def build_parser():
+    return make_parser("flows.objects", "Build the object library (procedural families + imported meshes).")
+
+
 def cli(argv: list[str] | None = None) -> int:
-    parser = make_parser("flows.objects", "Build the object library (procedural families + imported meshes).")
-    return run_main(main, parser, argv)
+    return run_main(main, build_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -221,5 +221,9 @@ def main(args: StageArgs) -> None:
     print(out["summary"])
 
 
+def build_parser():
+    return make_parser("flows.pipeline", "Run every stage end to end (Prefect flow).")
+
+
 if __name__ == "__main__":
-    raise SystemExit(run_main(main, make_parser("flows.pipeline", "Run every stage end to end (Prefect flow).")))
+    raise SystemExit(run_main(main, build_parser()))

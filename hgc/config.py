@@ -165,13 +165,15 @@ class ObjectsConfig(_Section):
 class GraspsConfig(_Section):
     """Single-object grasp synthesis (candidates and MuJoCo trials)."""
 
-    points_per_object: int = 512  # surface points per object, evenly spaced (paper: 512)
+    points_per_object: int = 256  # surface points per object, evenly spaced (paper: 512, conf/paper.yaml)
     # m: how far beyond the surface point, into the object, the type's closing point would go; the
     # guarded approach (hgc.sim.execution) stops earlier where the hand is blocked
     depths: tuple[float, ...] = (0.03, 0.05, 0.07)
-    angles: int = 8  # in-plane angles evenly spread over [-pi, pi)
+    angles: int = 6  # in-plane angles evenly spread over [-pi, pi) (conf/paper.yaml: 8)
     types: tuple[int, ...] = (0, 1, 2, 3, 4)  # grasp-type indices to try
-    max_trials_per_object: int = 0  # simulate at most this many (seeded, even over types); 0 = all
+    # simulate at most this many (seeded, even over types) of ~23k candidates, after the FCL
+    # pre-filter (~9 min for the default 36 objects); 0 = all (conf/paper.yaml)
+    max_trials_per_object: int = 800
     trials_per_chunk: int = 500  # trials per stored part (the unit lost if a run is killed)
 
     @model_validator(mode="after")
@@ -371,7 +373,13 @@ class EvaluateConfig(_Section):
     # Test scenes evaluated by the main job and by `flows.evaluate` without --scenes (0 = every
     # stored one). 5 of the default 10: the 20 views the results in docs/results.md use.
     scenes: int = 5
-    mode: Literal["approach", "placed"] = "approach"  # placed: the paper's looser mode, no approach
+    # The protocol (hgc.eval.protocol): approach (ours), placed (the paper's looser mode: no
+    # approach, closed toward the final preset + 0.2 rad), dexgraspbench (its pre-grasp / grasp /
+    # squeeze triple, 0.1 kg objects, friction 0.6, lift 10 cm, forces from 6 directions).
+    mode: Literal["approach", "placed", "dexgraspbench"] = "approach"
+    # Sliding friction of the hand's and the objects' geoms (the hand's decides every hand
+    # contact); null: as built (1.0), or the protocol's (dexgraspbench: 0.6).
+    friction: float | None = None
     # HGC-Net's proposals whose open hand at the pre-grasp pose holds points of the observed
     # cloud are dropped before the top-k per object (the cloud only: no scene model). Measured
     # on the default test split: every `collision` outcome of the shipped model began there.
@@ -408,6 +416,10 @@ class EvaluateConfig(_Section):
     # final preset (Table I's variant without the joint head, applied at evaluation time).
     joint_head: bool = True
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
+    # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360
+    # chains takes ~90 ms on one core here: 200 steps ~18 s per scene of 8 objects, ~450 the
+    # paper's 40 s per scene (docs/results.md, the planner's budget curve).
+    graspit_steps: int = 200
     clearing_scenes: int = 2  # scenes per (layout, object count) setting of the clearing mode
     clearing_counts: tuple[int, ...] = (4, 8, 12)  # objects per clearing scene (the paper's real-robot rows)
     # Views whose proposed grasps are drawn (cloud and scene PNGs, GLB, PLY: hgc.eval.pictures)
@@ -417,6 +429,8 @@ class EvaluateConfig(_Section):
     @model_validator(mode="after")
     def _check(self) -> Self:
         _require(self.per_object >= 1, "evaluate.per_object", "must be >= 1")
+        _require(self.graspit_steps >= 1, "evaluate.graspit_steps", "must be >= 1")
+        _require(self.friction is None or self.friction > 0, "evaluate.friction", "must be > 0 (or null: as built)")
         _require(self.scenes >= 0, "evaluate.scenes", "must be >= 0 (0 = every stored test scene)")
         _require(0.0 <= self.pregrasp_clearance <= 0.02, "evaluate.pregrasp_clearance", "must be in [0, 0.02] m")
         _require(-0.006 <= self.sweep_clearance <= 0.02, "evaluate.sweep_clearance", "must be in [-0.006, 0.02] m")

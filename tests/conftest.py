@@ -110,3 +110,21 @@ def settled_scene(root, cfg, rng):
     ids = rng.choice(lib.ids(), size=cfg.scenes.objects_per_scene, replace=False)
     records = [lib.get(i) for i in ids]
     return records, settle(records, cfg.scenes, rng).poses
+
+
+@pytest.fixture(scope="session")
+def labelled_scene(grasp_library):
+    """(world, labels): a settled scene of the grasp library (seed 21), its in-scene labels
+    (``hgc.labels.label_scene``) and the ``SceneGraspWorld`` that executes grasps in it."""
+    import numpy as np
+
+    from hgc.hand import load_hand
+    from hgc.labels import label_scene
+    from hgc.sim.scene_grasp import SceneGraspWorld
+
+    root, cfg = grasp_library
+    rng = np.random.default_rng(21)
+    records, poses = settled_scene(root, cfg, rng)
+    hand = load_hand()
+    labels, _ = label_scene(root, hand, records, poses, cfg, "drops-0", rng)
+    return SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent), labels

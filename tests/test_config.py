@@ -8,19 +8,32 @@ import pytest
 from hgc.config import ConfigError, load_config
 
 
-@pytest.mark.parametrize("name", ["smoke", "default", "paper"])
-def test_shipped_configs_load(repo_root, name):
-    cfg = load_config(repo_root / "conf" / f"{name}.yaml")
-    assert cfg.run.seed >= 0
+@pytest.mark.parametrize("name", ["smoke", "paper"])
+def test_shipped_configs_load_and_change_what_they_say(repo_root, name):
+    """Every key a shipped config sets is taken as written (none ignored or silently coerced)."""
+    import yaml
+
+    tree = yaml.safe_load((repo_root / "conf" / f"{name}.yaml").read_text())
+    cfg = load_config(repo_root / "conf" / f"{name}.yaml").to_dict()
+    for section, values in tree.items():
+        for key, value in values.items():
+            assert cfg[section][key] == value, f"conf/{name}.yaml: {section}.{key}"
 
 
-def test_default_yaml_sets_every_key_of_the_stages_it_names(repo_root):
+def test_default_yaml_is_the_built_in_defaults_key_for_key(repo_root):
+    """One source per default: conf/default.yaml spells out the code's defaults, every key of
+    every section, so a key left out of a YAML means what the default config says."""
     import yaml
 
     tree = yaml.safe_load((repo_root / "conf" / "default.yaml").read_text())
-    full = load_config(None).to_dict()
-    for section, values in tree.items():
-        assert set(values) == set(full[section]), f"conf/default.yaml: section {section} is incomplete"
+    built_in = load_config(None).to_dict()
+    assert set(tree) == set(built_in)
+    for section, values in built_in.items():
+        assert set(tree[section]) == set(values), f"conf/default.yaml: section {section} is incomplete"
+        for key, value in values.items():
+            written = tree[section][key]
+            assert written == value or (isinstance(value, list) and list(written) == value), \
+                f"conf/default.yaml: {section}.{key} = {written!r}, the code's default is {value!r}"
 
 
 def test_paper_scale_has_at_least_179_objects(repo_root):

@@ -9,7 +9,8 @@ Ours, per executed attempt:
   along the approach axis (where our execution starts);
 - ``grasp_qpos``: the proposed palm pose and joints;
 - ``squeeze_qpos``: the same pose, joints ``HOLD_SQUEEZE`` further along the type's closing
-  direction (what our execution squeezes to), within the joint limits.
+  direction (what our execution squeezes to), within the joint limits
+  (``hgc.sim.execution.squeeze_joints``).
 
 Wrist poses are in the target object's frame (origin at its centre of mass), as a
 single-object benchmark replays them; ``object_pose`` (object -> world) puts them back in
@@ -24,7 +25,7 @@ import numpy as np
 
 from hgc.geometry import matrix_to_quat
 from hgc.hand import Hand
-from hgc.sim.execution import APPROACH_DISTANCE, HOLD_SQUEEZE, closing_direction, pregrasp_pose
+from hgc.sim.execution import APPROACH_DISTANCE, pregrasp_pose, squeeze_joints
 
 
 def qpos(palm_pose: np.ndarray, joints: np.ndarray) -> np.ndarray:
@@ -45,9 +46,7 @@ def grasp_triples(hand: Hand, palm_pose: np.ndarray, joints: np.ndarray, types: 
     palm_pose, joints = np.asarray(palm_pose, dtype=float), hand.couple(np.asarray(joints, dtype=float))
     in_object = np.linalg.inv(object_pose) @ palm_pose
     init = hand.init_joints(types)
-    closing = np.stack([closing_direction(g) for g in hand.grasp_types.values()])[np.asarray(types, dtype=int)]
-    lo, hi = hand.joint_limits[:, 0], hand.joint_limits[:, 1]
-    squeeze = hand.couple(np.clip(joints + HOLD_SQUEEZE * closing, lo, hi))
+    squeeze = squeeze_joints(hand, types, joints)
     return {"pregrasp_qpos": qpos(pregrasp_pose(in_object, APPROACH_DISTANCE), init),
             "grasp_qpos": qpos(in_object, joints), "squeeze_qpos": qpos(in_object, squeeze)}
 

@@ -14,9 +14,20 @@ squeeze, lift 20 cm). Success: the object rose over 20 cm and stays in the hand.
   proposed (cm^3 of target voxels inside the hand), and at the stall the deepest hand-object
   MuJoCo contact (mm) and the force-closure epsilon of the hand-target contacts.
 
-Two modes: ``approach`` (the above, our protocol) and ``placed`` (the paper's looser one:
-the open hand is placed at the proposed pose, no pre-grasp and no approach, then closes,
-squeezes and lifts), so that numbers compare with the paper's Table I.
+Three modes (protocols), the same grasps judged by each:
+
+- ``approach``: the above, our protocol;
+- ``placed``: the paper's looser one, so that numbers compare with its Table I: the open
+  hand (initial preset) is placed at the proposed pose, no pre-grasp and no approach, closes
+  toward the type's final preset (the proposed joints are not used) and is driven to the
+  final preset + 0.2 rad, then lifts;
+- ``dexgraspbench``: DexGraspBench's triple (pre-grasp / grasp / squeeze, driven through
+  without a guarded stop), mass 0.1 kg and friction 0.6, lift 10 cm, then external forces
+  from six directions (``hgc.sim.dexgraspbench``).
+
+``friction`` (``evaluate.friction``) sets the sliding friction of the hand's and the
+objects' geoms under any mode (a friction sweep: ``python -m flows.evaluate --friction
+0.3,0.5,0.7,1.0``).
 """
 
 from __future__ import annotations
@@ -34,10 +45,11 @@ from hgc.eval.intervals import wilson_interval
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.objects import ObjectLibrary
+from hgc.sim.dexgraspbench import dexgraspbench_execute, protocol_physics
 from hgc.sim.scene_grasp import SceneGraspWorld
 
 PER_OBJECT = 2  # grasps executed per object and view (paper: top 2)
-MODES = ("approach", "placed")
+MODES = ("approach", "placed", "dexgraspbench")
 
 
 @dataclass(frozen=True)
@@ -94,13 +106,14 @@ def _both(first: Callable, second: Callable | None) -> Callable:
 
 
 def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: Callable, table_half_extent: float,
-                   per_object: int = PER_OBJECT, mode: str = "approach",
+                   per_object: int = PER_OBJECT, mode: str = "approach", friction: float | None = None,
                    log: Callable[[str], None] | None = None, observe: Callable | None = None) -> dict:
     """Run the protocol on the store's views ``indices``.
 
     Args:
         propose: view -> GraspSet (ranked); the time it takes is the method's time per view.
-        mode: "approach" (pre-grasp and guarded approach) or "placed" (the paper's looser mode).
+        mode: one of :data:`MODES` (the protocol). friction: the sliding friction of the hand's
+            and the objects' geoms (None: as built, or the protocol's).
         observe: optional ``observe(world, view, object_index)`` called before each attempt; it
             returns ``(on_stall, on_lift)`` callbacks for ``SceneGraspWorld.execute`` (either
             may be None), to trace the attempt (``hgc.eval.drops``). They see the simulation;
@@ -109,7 +122,9 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         "scenes": number of scenes}.
     """
     if mode not in MODES:
-        raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)}")
+        raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)} (evaluate.mode)")
+    if friction is not None and not friction > 0:
+        raise ValueError(f"friction {friction}: must be > 0 (evaluate.friction)")
     attempts: list[Attempt] = []
     propose_s, pairs, scenes = [], 0, set()
     world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)
@@ -118,6 +133,7 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         if v.scene_id != world_scene:
             records = [library.get(oid) for oid, _ in v.objects]
             world = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]), table_half_extent)
+            protocol_physics(world, mode, friction)
             d = mujoco.MjData(world.model)  # each execution starts by copying the resting state into it
             world_scene = v.scene_id
         scenes.add(v.scene_id)
@@ -133,8 +149,7 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
             if observe is not None:
                 extra_stall, on_lift = observe(world, v, o)
                 on_stall = _both(on_stall, extra_stall)
-            r = world.execute(d, poses[k], int(grasps.types[k]), o, grasps.joints[k], approach=mode == "approach",
-                              on_stall=on_stall, on_lift=on_lift)
+            r = execute(world, d, mode, poses[k], int(grasps.types[k]), o, grasps.joints[k], on_stall, on_lift)
             vol = interpenetration_cm3(hand, poses[k], grasps.joints[k], record, v.objects[o][1])
             attempts.append(Attempt(v.view_id, o, v.objects[o][0], int(grasps.types[k]), float(grasps.scores[k]),
                                     bool(r.success), r.outcome, float(r.lift), vol, stall.get("penetration_mm"),
@@ -143,7 +158,19 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         if log:
             done = [a for a in attempts if a.view_id == v.view_id]
             log(f"[{n + 1}/{len(indices)}] {v.view_id}: {sum(a.success for a in done)}/{len(done)} lifted")
-    return {"attempts": attempts, "pairs": pairs, "propose_s": propose_s, "scenes": len(scenes), "mode": mode}
+    return {"attempts": attempts, "pairs": pairs, "propose_s": propose_s, "scenes": len(scenes), "mode": mode,
+            "friction": friction}
+
+
+def execute(world: SceneGraspWorld, d: mujoco.MjData, mode: str, palm_pose: np.ndarray, type_index: int, target: int,
+            joints: np.ndarray, on_stall: Callable | None = None, on_lift: Callable | None = None):
+    """One grasp judged by the protocol ``mode`` in a scene world; its ``LiftResult``."""
+    if mode == "dexgraspbench":
+        return dexgraspbench_execute(world, d, palm_pose, type_index, target, joints, on_stall)
+    if mode == "placed":  # the paper's: the proposed joints are not used
+        return world.execute(d, palm_pose, type_index, target, None, approach=False, paper_squeeze=True,
+                             on_stall=on_stall, on_lift=on_lift)
+    return world.execute(d, palm_pose, type_index, target, joints, on_stall=on_stall, on_lift=on_lift)
 
 
 def _mean(values) -> float | None:
@@ -197,4 +224,5 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
         "per_type": per_type,
         "outcomes": dict(Counter(a.outcome for a in att)),
         "mode": result.get("mode", "approach"),
+        "friction": result.get("friction"),
     }

@@ -169,6 +169,27 @@ def _render_views(records, ids, settled, cfg, rng, scene_id, labels=None, num_vi
     return views, render_s
 
 
+def scene_depth(records: list, poses: np.ndarray, camera_pose: np.ndarray,
+                sc: ScenesConfig) -> tuple[np.ndarray, Intrinsics]:
+    """The depth image of objects ``records`` at ``poses`` (m, 4, 4) on the table, seen from
+    ``camera_pose`` (4, 4) camera -> table with the views' camera (``scenes.width`` / ``height`` /
+    ``fovy``), without noise: (H, W) float m (0 = nothing seen) and the intrinsics."""
+    model = mujoco.MjModel.from_xml_string(scene_mjcf(records, np.asarray(poses), sc.table_half_extent))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    intr = Intrinsics.from_fovy(sc.width, sc.height, sc.fovy)
+    with DepthRenderer(model, intr, backend=sc.renderer, geom_groups=SEEN_GROUPS) as renderer:
+        depth, _ = renderer.render(data, camera_pose)
+    return np.asarray(depth, dtype=np.float64), intr
+
+
+def view_depth(view: SceneView, library: ObjectLibrary, sc: ScenesConfig) -> tuple[np.ndarray, Intrinsics]:
+    """A stored view's depth image rendered again from its camera (:func:`scene_depth`): what a
+    robot's depth camera would give there, before the views' noise and sampling."""
+    records = [library.get(oid) for oid, _ in view.objects]
+    return scene_depth(records, np.stack([p for _, p in view.objects]), view.camera_pose, sc)
+
+
 def batch_scenes(split_total: int, per_batch: int, batch: int) -> range:
     """Scene indices of ``batch`` when ``split_total`` scenes are cut into batches of ``per_batch``."""
     return range(batch * per_batch, min((batch + 1) * per_batch, split_total))

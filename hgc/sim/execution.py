@@ -129,6 +129,15 @@ def closing_direction(grasp_type) -> np.ndarray:
     return np.sign(grasp_type.final - grasp_type.init)
 
 
+def squeeze_joints(hand: Hand, types: np.ndarray, joints: np.ndarray) -> np.ndarray:
+    """(K, 20) rad: ``joints`` (K, 20) moved ``HOLD_SQUEEZE`` further along each grasp's type's
+    (``types`` (K,) int) closing direction, within the joint limits, coupled: a grasp's squeeze
+    configuration (what the execution squeezes to, and the third of an exported triple)."""
+    closing = np.stack([closing_direction(g) for g in hand.grasp_types.values()])[np.asarray(types, dtype=int)]
+    lo, hi = hand.joint_limits[:, 0], hand.joint_limits[:, 1]
+    return hand.couple(np.clip(hand.couple(np.asarray(joints, dtype=float)) + HOLD_SQUEEZE * closing, lo, hi))
+
+
 def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """(15,) actuator targets HOLD_SQUEEZE beyond ``joints`` (20,) along the type's closing direction."""
     direction = hand.actuator_targets(closing_direction(grasp_type))

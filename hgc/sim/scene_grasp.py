@@ -24,13 +24,14 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.sim.drop import scene_mjcf
-from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
+from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, closing_direction, squeeze_targets
 from hgc.sim.hand_state import unstable
 
 LIFT_HEIGHT = 0.25  # m the wrist rises
 LIFT_STEPS = 400  # 0.8 s: ~0.3 m/s, gentle enough for a friction grip
 HOLD_STEPS = 100  # 0.2 s in the air after the lift
 LIFT_SUCCESS = 0.2  # m the object must rise (paper: 0.2 m)
+PAPER_SQUEEZE = 0.2  # rad past the type's final preset the paper's evaluation drives the fingers to
 LOST_CHUNKS = 5  # consecutive chunks without hand-target contact during the lift: dropped, stop early
 GRAVITY = 9.81  # m/s^2 along world -z
 HAND_PARK = (0.0, 0.0, 2.0)  # m, where the hand waits between executions (out of the scene)
@@ -58,6 +59,7 @@ class LiftResult:
     shift: float = 0.0
     turn: float = 0.0
     palm_world: np.ndarray | None = None  # (4, 4) palm -> world at the stall
+    directions: int | None = None  # dexgraspbench: external-force directions held (hgc.sim.dexgraspbench)
 
 
 class SceneGraspWorld:
@@ -69,6 +71,7 @@ class SceneGraspWorld:
 
     def __init__(self, hand: Hand, records: list, poses: np.ndarray, table_half_extent: float) -> None:
         self.hand = hand
+        self.records, self.poses, self.table_half_extent = list(records), np.asarray(poses), table_half_extent
         xml = scene_mjcf(records, poses, table_half_extent, hand=hand.mjcf_parts(pos=HAND_PARK))
         self.model = mujoco.MjModel.from_xml_string(xml)
         m = self.model
@@ -82,9 +85,21 @@ class SceneGraspWorld:
         self.idx = self.executor.idx
         self._start = mujoco.MjData(m)
         mujoco.mj_forward(m, self._start)
+        self.start_time = float(self._start.time)
+        self._scratch: mujoco.MjData | None = None
+
+    def reset(self, d: mujoco.MjData) -> None:
+        """``d`` := the settled scene, the hand parked (every execution starts here)."""
+        mujoco.mj_copyData(d, self.model, self._start)
+
+    def scratch(self) -> mujoco.MjData:
+        """A spare MjData of this model, made once (for tests that branch off a state: the force test)."""
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(self.model)
+        return self._scratch
 
     def execute(self, d: mujoco.MjData, palm_pose: np.ndarray, type_index: int, target_object: int,
-                joints: np.ndarray | None = None, approach: bool = True,
+                joints: np.ndarray | None = None, approach: bool = True, paper_squeeze: bool = False,
                 on_stall: Callable[[mujoco.MjData, int], None] | None = None,
                 on_lift: Callable[[mujoco.MjData, int, int], None] | None = None) -> LiftResult:
         """Grasp ``target_object`` (scene index) with the palm sent to ``palm_pose`` (4, 4, world).
@@ -93,6 +108,9 @@ class SceneGraspWorld:
             joints: (20,) rad servo targets for closing; None = the type's final preset.
             approach: False = the paper's looser mode: placed at the pose, no approach
                 (``GraspExecutor.approach_and_close``).
+            paper_squeeze: after the stall the servo targets go to the type's final preset
+                plus ``PAPER_SQUEEZE`` along its closing direction (the paper's evaluation),
+                instead of ``HOLD_SQUEEZE`` past the stall.
             on_stall: called as ``on_stall(d, body)`` with the state at the stall (fingers
                 closed on the target, before the squeeze and lift), to measure the grasp.
             on_lift: called as ``on_lift(d, body, steps)`` after every ``CHUNK`` steps of the
@@ -100,7 +118,7 @@ class SceneGraspWorld:
         """
         m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
-        mujoco.mj_copyData(d, m, self._start)
+        self.reset(d)
         body = self.object_bodies[target_object]
         z0 = float(d.xpos[body, 2])
         stall = self.executor.approach_and_close(d, palm_pose, type_index, body, joints, approach=approach)
@@ -111,7 +129,11 @@ class SceneGraspWorld:
             return LiftResult(False, stall.outcome, 0.0, steps=steps, contacts=0, **result)
         if on_stall is not None:
             on_stall(d, int(body))
-        d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
+        if paper_squeeze:
+            past = hand.actuator_targets(gt.final + PAPER_SQUEEZE * closing_direction(gt))
+            d.ctrl[idx.ctrl_index] = np.clip(past, idx.ctrl_lo, idx.ctrl_hi)
+        else:
+            d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
         t = d.mocap_pos[0].copy()
         lost = 0
         for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):

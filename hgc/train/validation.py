@@ -79,7 +79,7 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
                                                                    max_candidates=ev.max_candidates), str(device))
         result = evaluate_views(store, list(indices), hand, ObjectLibrary(store.root),
                                 hgc_method_from_config(predictor, hand, ev), cfg.scenes.table_half_extent,
-                                per_object=ev.per_object, mode=ev.mode)
+                                per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
     finally:
         model.train(was_training)
     s = summarize("hgc", result, hand.type_names)

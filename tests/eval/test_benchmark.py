@@ -171,7 +171,7 @@ def test_a_pregrasp_inside_its_own_target_is_a_collision(tiny_library):
     centre = rest[:3, 3]
     palm = make_pose(down, centre + down[:, 2] * APPROACH_DISTANCE)  # its pre-grasp lies at the object's centre
     d = mujoco.MjData(world.model)
-    mujoco.mj_copyData(d, world.model, world._start)
+    world.reset(d)
     world.idx.place(d, pregrasp_pose(palm), hand.grasp_type(0).init)
     mujoco.mj_forward(world.model, d)
     rows, other, _ = hand_contact_rows(world.model, d, world.idx.hand_body)

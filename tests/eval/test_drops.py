@@ -6,21 +6,6 @@ import pytest
 
 from hgc.eval.drops import LiftTrace, contact_forces_on, stall_state
 from hgc.geometry import make_pose, quat_to_matrix
-from hgc.hand import load_hand
-from hgc.labels import label_scene
-from hgc.sim.scene_grasp import SceneGraspWorld
-from tests.conftest import settled_scene
-
-
-@pytest.fixture(scope="module")
-def labelled_scene(grasp_library):
-    root, cfg = grasp_library
-    rng = np.random.default_rng(21)
-    records, poses = settled_scene(root, cfg, rng)
-    hand = load_hand()
-    labels, _ = label_scene(root, hand, records, poses, cfg, "drops-0", rng)
-    world = SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent)
-    return world, labels
 
 
 def test_contact_forces_of_a_resting_pile_carry_each_objects_weight(labelled_scene):
@@ -29,7 +14,7 @@ def test_contact_forces_of_a_resting_pile_carry_each_objects_weight(labelled_sce
     world, _ = labelled_scene
     m = world.model
     d = mujoco.MjData(m)
-    mujoco.mj_copyData(d, m, world._start)
+    world.reset(d)
     flags = int(m.opt.enableflags)
     m.opt.enableflags = flags & ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)  # keep every contact computed
     try:

@@ -109,10 +109,12 @@ def check_training_run(uri: str) -> None:
 
 
 FEW = ["--set", "evaluate.pictures=0"]  # pictures: the hgc run's only (checked in check_tracking_ui)
+PROTOCOLS = ["--mode", "approach,dexgraspbench", "--friction", "1.0,0.2"]  # 4 protocols, the same grasps
 # (method, extra options) of flows.evaluate on the smoke job's data: the default run checks the
-# trained model, the oracle, and the oracle on new scenes (labelled on demand); the slow test the
-# planner, the placed mode, user meshes (the oracle there after synthesizing their grasps), clearing.
-EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", FEW),
+# trained model, the oracle under 4 protocols, and the oracle on new scenes (labelled on demand);
+# the slow test the planner, the placed mode, user meshes (the oracle there after synthesizing
+# their grasps), clearing.
+EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", [*PROTOCOLS, *FEW]),
                ("oracle", ["--seed", "3", "--scenes", "1", *FEW]))
 MORE_EVALUATIONS = (("graspit", FEW), ("oracle", ["--mode", "placed", *FEW]),
                     ("hgc", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]),
@@ -145,7 +147,7 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
     trimesh.creation.box((0.05, 0.07, 0.04)).export(meshes / "box.obj")
     client = MlflowClient(tracking_uri=uri)
     exp = client.get_experiment_by_name("hgc-evaluate")
-    before = len(client.search_runs([exp.experiment_id]))
+    before, tracked = len(client.search_runs([exp.experiment_id])), 0
     for n, (method, options) in enumerate(runs):
         extra = [o.format(root=root) for o in options]
         out = root / f"eval-{n}-{method}-{len(extra)}.json"
@@ -154,14 +156,15 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
                            cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr[-3000:]
         res = json.loads(out.read_text())
+        tracked += len(res.get("protocols", [res]))
         for key in ("method", "success_rate", "completion_rate", "interpenetration_cm3", "time_per_view_s",
                     "attempts", "objects", "scenes", "max_penetration_mm", "epsilon", "per_type"):
             assert key in res, key
         assert res["method"] == method and res["scenes"] == 1 and 0 <= res["success_rate"] <= 1
         triples = np.load(res["grasps_file"])
         assert triples["grasp_qpos"].shape == (res["attempts"], 27) and len(triples["success"]) == res["attempts"]
-        if method == "oracle" and extra == FEW:
-            assert res["attempts"] > 0 and res["success_rate"] >= 0.9 and res["max_penetration_mm"] < 2.0
+        if method == "oracle" and "--mode" in extra and "placed" not in extra:
+            check_protocols(res)
         if method == "oracle" and "placed" in extra:  # placed at the stored stall poses, no approach: most still lift
             assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] >= 0.5
         if "--objects-dir" in extra:
@@ -169,7 +172,21 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
         if method == "oracle" and ("--seed" in extra or "--objects-dir" in extra):  # new scenes, labelled on demand
             assert res["labelled_scene_root"].endswith("labelled") and res["attempts"] > 0
             assert res["success_rate"] >= 0.8, res["success_rate"]  # its labels lifted when they were made
-    assert len(client.search_runs([exp.experiment_id])) == before + len(runs)  # one MLflow run each
+    assert len(client.search_runs([exp.experiment_id])) == before + tracked  # one MLflow run each protocol
+
+
+def check_protocols(res: dict) -> None:
+    """The oracle judged by 4 protocols: the same grasps each time, a run each; its labels lift in
+    ours as built; low friction loses grasps; DexGraspBench's test is stricter than ours."""
+    rows = {(p["mode"], p["friction"]): p for p in res["protocols"]}
+    assert set(rows) == {("approach", 1.0), ("approach", 0.2), ("dexgraspbench", 1.0), ("dexgraspbench", 0.2)}
+    assert len({p["attempts"] for p in rows.values()}) == 1 and res["attempts"] > 0  # the same grasps judged
+    assert len({p["mlflow_run_id"] for p in rows.values()}) == 4
+    ours = rows[("approach", 1.0)]
+    assert ours["success_rate"] >= 0.9 and ours["max_penetration_mm"] < 2.0
+    assert rows[("approach", 0.2)]["success_rate"] < ours["success_rate"]
+    assert rows[("dexgraspbench", 1.0)]["success_rate"] <= ours["success_rate"]
+    assert set(rows[("dexgraspbench", 1.0)]["outcomes"]) <= {"lifted", "dropped", "slipped", "no_contact", "collision"}
 
 
 def check_clearing(repo_root, root, uri: str) -> None:

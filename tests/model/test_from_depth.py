@@ -1,0 +1,156 @@
+"""Depth image in, grasps out: files and conventions checked against the scene's true surfaces,
+the file path against the in-memory cloud path, and every bad input refused in one line."""
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+from PIL import Image
+
+from hgc.config import load_config
+from hgc.geometry import matrix_to_quat
+from hgc.io.camera_input import CameraInputError, check_pose, parse_intrinsics, read_camera_pose, read_depth
+from hgc.model.from_depth import cloud_from_depth
+from hgc.sim.camera import Intrinsics, look_at, render_depth
+
+BOX_HALF = np.array([0.05, 0.04, 0.03])  # m, a box resting on the table top (z = 0)
+BOX_CENTRE = np.array([0.03, -0.02, 0.03])
+XML = f"""<mujoco><worldbody>
+<geom type="box" size="0.4 0.4 0.02" pos="0 0 -0.02" group="0"/>
+<geom type="box" size="{' '.join(map(str, BOX_HALF))}" pos="{' '.join(map(str, BOX_CENTRE))}" group="3"/>
+</worldbody></mujoco>"""
+SURFACE_TOL = 0.002  # m, as the camera tests
+PNG_STEP = 0.0005  # m, half a millimetre: the rounding of a 16-bit PNG in mm
+
+
+def _box_sdf(p, centre, half):
+    q = np.abs(p - centre) - half
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+@pytest.fixture(scope="module")
+def camera(tmp_path_factory):
+    """(folder with depth.png / depth.npy / depth_mm.npy / pose.json / pose_quat.json, depth m,
+    intrinsics, camera -> table pose) of a box on the table."""
+    model = mujoco.MjModel.from_xml_string(XML)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    k = Intrinsics(160, 120, 150.0, 152.0, 81.0, 58.5)  # not square, off centre: the raycaster renders it
+    pose = look_at([0.35, -0.3, 0.45], [0.0, 0.0, 0.0])
+    depth, _ = render_depth(model, data, pose, k, backend="raycast")
+    d = tmp_path_factory.mktemp("camera")
+    Image.fromarray(np.round(depth * 1000).astype(np.uint16)).save(d / "depth.png")
+    np.save(d / "depth.npy", depth.astype(np.float32))
+    np.save(d / "depth_mm.npy", depth.astype(np.float32) * 1000)
+    (d / "pose.json").write_text(json.dumps({"camera_to_table": pose.tolist()}))
+    (d / "pose_quat.json").write_text(json.dumps({"position": pose[:3, 3].tolist(),
+                                                  "quaternion_wxyz": matrix_to_quat(pose[:3, :3]).tolist()}))
+    return d, depth.astype(np.float64), k, pose
+
+
+@pytest.fixture(scope="module")
+def scenes_cfg():
+    return load_config(None, ["scenes.points_per_view=2048"]).scenes
+
+
+def test_files_give_points_on_the_true_surfaces(camera, scenes_cfg):
+    """PNG in mm and .npy in m, both pose forms: every point lies on the box or the table top
+    (a signed distance computed from the scene's geometry, not from the camera code)."""
+    d, _, k, _ = camera
+    text = f"{k.fx},{k.fy},{k.cx},{k.cy}"
+    for depth_file, pose_file, slack in (("depth.png", "pose.json", PNG_STEP), ("depth.npy", "pose_quat.json", 0.0)):
+        depth = read_depth(d / depth_file)
+        intr = parse_intrinsics(text, depth.shape[1], depth.shape[0])
+        pts = cloud_from_depth(depth, intr, read_camera_pose(d / pose_file), scenes_cfg, seed=0)
+        assert pts.shape == (scenes_cfg.points_per_view, 3)
+        on_box = np.abs(_box_sdf(pts.astype(float), BOX_CENTRE, BOX_HALF))
+        on_table = np.abs(pts[:, 2])
+        assert np.minimum(on_box, on_table).max() < SURFACE_TOL + slack
+        assert (on_box < SURFACE_TOL + slack).mean() > 0.05  # the box is seen, not only the table
+
+
+def test_depth_files_give_the_grasps_of_the_cloud_path(camera, tmp_path):
+    """flows.predict's function on the files gives exactly GraspPredictor.predict on the cloud made in memory."""
+    from flows.predict import predict_depth
+    from hgc.model import GraspPredictor
+
+    d, depth, k, pose = camera
+    cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
+    out = predict_depth(cfg, d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json", tmp_path, top=5)
+    expected = GraspPredictor.from_checkpoint(device="cpu").predict(
+        cloud_from_depth(depth.astype(np.float32), k, pose, cfg.scenes, seed=0))
+    assert out["grasps_total"] == len(expected) > 0
+    got = out["grasps"]
+    assert [g["type"] for g in got] == expected.types.tolist()
+    assert np.allclose([g["position"] for g in got], expected.positions, atol=1e-6)
+    assert np.allclose([g["score"] for g in got], expected.scores, atol=1e-6)
+    triples = np.load(tmp_path / "grasps.npz")
+    assert triples["grasp_qpos"].shape == (len(expected), 27)
+    assert np.allclose(triples["grasp_qpos"][:, :3], expected.positions, atol=1e-6)  # table frame
+    assert (tmp_path / "grasps.png").stat().st_size > 10_000
+    assert json.loads((tmp_path / "grasps.json").read_text())["grasps_total"] == len(expected)
+
+
+def _one_line(excinfo, *words):
+    msg = str(excinfo.value)
+    assert "\n" not in msg and all(w in msg for w in words), msg
+
+
+def test_bad_inputs_are_refused_naming_what_to_change(camera, scenes_cfg, tmp_path):
+    d, depth, k, pose = camera
+    with pytest.raises(CameraInputError) as e:  # no valid pixels
+        cloud_from_depth(np.zeros_like(depth), k, pose, scenes_cfg)
+    _one_line(e, "no valid pixels")
+    with pytest.raises(CameraInputError) as e:  # millimetres in a .npy read as metres
+        read_depth(d / "depth_mm.npy")
+    _one_line(e, "--depth-scale 0.001")
+    with pytest.raises(CameraInputError) as e:  # a PNG in mm given a scale of 1e-6
+        read_depth(d / "depth.png", 1e-6)
+    _one_line(e, "--depth-scale 0.001")
+    with pytest.raises(CameraInputError) as e:  # millimetres handed to the Python call
+        cloud_from_depth(depth * 1000, k, pose, scenes_cfg)
+    _one_line(e, "metres", "0.001")
+    np.save(tmp_path / "rgb.npy", np.zeros((4, 4, 3)))
+    with pytest.raises(CameraInputError) as e:  # wrong shape
+        read_depth(tmp_path / "rgb.npy")
+    _one_line(e, "(H, W)")
+    with pytest.raises(CameraInputError) as e:
+        parse_intrinsics("150,150,80", 160, 120)
+    _one_line(e, "--intrinsics", "fx,fy,cx,cy")
+    with pytest.raises(CameraInputError) as e:  # principal point of another image size
+        parse_intrinsics("300,300,319.5,239.5", 160, 120)
+    _one_line(e, "--intrinsics", "outside")
+    with pytest.raises(CameraInputError) as e:  # wrong shape for the intrinsics' image
+        cloud_from_depth(depth[:, :100], k, pose, scenes_cfg)
+    _one_line(e, "intrinsics")
+    scaled = pose.copy()
+    scaled[:3, :3] *= 1.1
+    flipped = pose.copy()
+    flipped[:3, 0] *= -1
+    for bad in (scaled, flipped):
+        with pytest.raises(CameraInputError) as e:
+            check_pose(bad)
+        _one_line(e, "--camera-pose", "not a rotation")
+    (tmp_path / "pose.json").write_text(json.dumps({"camera_to_table": scaled.tolist()}))
+    with pytest.raises(CameraInputError) as e:
+        read_camera_pose(tmp_path / "pose.json")
+    _one_line(e, "--camera-pose", "pose.json")
+    away = pose.copy()
+    away[:3, 3] += [3.0, 0.0, 0.0]  # the camera pose in another frame: nothing lands on the table
+    with pytest.raises(CameraInputError) as e:
+        cloud_from_depth(depth, k, away, scenes_cfg)
+    _one_line(e, "--camera-pose", "workspace")
+
+
+def test_cli_refuses_bad_input_in_one_line(camera, repo_root, tmp_path):
+    import subprocess
+    import sys
+
+    d, _, k, _ = camera
+    r = subprocess.run([sys.executable, "-m", "flows.predict", "--depth", str(d / "depth_mm.npy"), "--intrinsics",
+                        f"{k.fx},{k.fy},{k.cx},{k.cy}", "--camera-pose", str(d / "pose.json"), "--out", str(tmp_path)],
+                       cwd=repo_root, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--depth-scale 0.001" in lines[0], r.stderr
