@@ -82,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hgc: no command {command!r}\n{usage()}", file=sys.stderr)
         return 2
     module = importlib.import_module(COMMANDS[command][0])
-    return run_main(module.main, _stage_parser(command), rest)
+    return run_main(module.main, _stage_parser(command), rest, temporary_api=getattr(module, "TEMPORARY_API", True))
 
 
 if __name__ == "__main__":

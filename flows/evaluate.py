@@ -41,12 +41,14 @@ from prefect import flow, task
 
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
+from flows.serve import with_served
 from hgc.config import Config
 from hgc.eval.benchmark import BENCHMARKS_DIR
 from hgc.eval.protocol import MODES, evaluate_views, summarize
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.io.objects import OBJECTS_DIR
+from hgc.io.objects import objects_dir as objects_dir_of
 from hgc.io.scenes import SCENES_DIR, stored_views
 from hgc.objects import ObjectLibrary
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model
@@ -63,9 +65,25 @@ def evaluation_scenes(cfg: Config, data_dir: str, scenes: int | None, seed: int 
         return data_dir, data_dir
     from hgc.eval.benchmark import build_eval_scenes, library_root
 
+    if objects_dir is None and not objects_dir_of(data_dir).is_dir():
+        ensure_library(cfg, data_dir)
+
     root, _ = build_eval_scenes(cfg, data_dir, seed if seed is not None else cfg.run.seed,
                                 scenes or cfg.scenes.test_scenes, objects_dir=objects_dir)
     return str(root), str(library_root(data_dir, objects_dir))
+
+
+def ensure_library(cfg: Config, data_dir: str, log=print) -> None:
+    """Build the config's object library into ``data_dir`` (new scenes need its test objects)."""
+    import time
+
+    from hgc.objects import build_library
+
+    log(f"{data_dir}: no object library; building the config's ({cfg.objects.num_objects} objects, seed "
+        f"{cfg.run.seed}, what `python -m flows.objects` builds) for the new scenes' test objects", flush=True)
+    t0 = time.perf_counter()
+    built = build_library(cfg, data_dir, seed=cfg.run.seed)
+    log(f"object library built in {time.perf_counter() - t0:.0f} s ({len(built.built)} objects)", flush=True)
 
 
 def scene_count(cfg: Config, scenes: int | None) -> int | None:
@@ -235,6 +253,7 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
                   pictures_dir: str | None = None, protocols: list[Protocol] | None = None) -> dict:
     """The evaluation; returns the first protocol's summary, every protocol's in ``protocols``
     (each with its ``mlflow_run_id``)."""
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     scenes = scene_count(cfg, scenes)
     pictures_dir = pictures_dir or tempfile.mkdtemp(prefix="hgc-pictures-")
     location = storage.pulled(data_dir, *READS)  # a remote data_dir: work on its local mirror
@@ -260,6 +279,7 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
 @flow(name="hgc-clearing")
 def clearing_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
                   seed: int = 0, tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     location = storage.pulled(data_dir, OBJECTS_DIR)  # a remote data_dir: work on its local mirror
     out = clearing_task(cfg, str(location.local), method, checkpoint, seed)
     params = {"method": method, "checkpoint": checkpoint or "shipped", "seed": seed, "data.dir": data_dir,

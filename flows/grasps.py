@@ -19,6 +19,7 @@ from prefect.artifacts import create_markdown_artifact
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.runners import placement, task_runner, unit_workers
+from flows.serve import with_served
 from hgc import parallel
 from hgc.config import Config
 from hgc.grasps.summary import format_table, markdown_table, success_table
@@ -38,6 +39,7 @@ def synthesize_task(data_dir: str, object_id: str, cfg: Config) -> dict:
 @flow(name="hgc-grasps")
 def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict:
     """Simulate grasps for every object of ``split`` ("train", "test" or "all")."""
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     logger = get_run_logger()
     location = storage.pulled(data_dir, OBJECTS_DIR, GRASPS_DIR)  # a remote data_dir: work on its local mirror
     data_dir = str(location.local)

@@ -18,6 +18,7 @@ from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
+from flows.serve import with_served
 from hgc.config import ObjectsConfig
 from hgc.io import object_exists, objects_dir, read_object_meta, remove_stale_temp, write_object_index
 from hgc.io.objects import OBJECTS_DIR
@@ -44,6 +45,7 @@ def build_object_task(spec: ObjectSpec, cfg: ObjectsConfig, data_dir: str) -> di
 @flow(name="hgc-objects", log_prints=False)
 def objects_flow(cfg: ObjectsConfig, seed: int, data_dir: str) -> str:
     """Plan, build the missing objects in parallel, rebuild the index; returns the summary."""
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     logger = get_run_logger()
     t0 = time.perf_counter()
     location = storage.pulled(data_dir, OBJECTS_DIR)  # a remote data_dir: work on its local mirror

@@ -29,6 +29,7 @@ from flows.grasps import grasps_flow
 from flows.objects import objects_flow
 from flows.runners import task_runner
 from flows.scenes import scenes_flow
+from flows.serve import with_served
 from flows.train import MODELS_DIR, default_out, train_flow
 from hgc.config import Config, config_from_dict
 from hgc.model.checkpoint import load_checkpoint
@@ -149,6 +150,7 @@ def _eval_figures(out: dict) -> str:
 def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 - a frozen model: safe default
                   tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
     """objects -> grasps -> scenes -> train -> evaluate; returns each stage's output and the summary."""
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     logger = get_run_logger()
     stages: dict[str, dict] = {}
     # The stage flows take data_dir as given (pulling and pushing a remote one); this flow reads the mirror.

@@ -40,8 +40,10 @@ import numpy as np
 from prefect import flow
 
 from flows.cli import StageArgs, make_parser, run_main
+from flows.serve import with_served
 from hgc.config import Config
 
+TEMPORARY_API = False  # the command line predicts without Prefect (predict_flow is for deployments)
 TOP = 10  # grasps printed and drawn
 OUT_DIR = "predictions"
 
@@ -131,6 +133,7 @@ def predict_flow(cfg: Config, depth: str, intrinsics: str, camera_pose: str, out
                  depth_scale: float | None = None, checkpoint: str | None = None, top: int = TOP,
                  seed: int = 0, centre: list[float] | None = None) -> dict:
     """:func:`predict_depth` as a Prefect flow (a deployment of ``flows.serve``)."""
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     return predict_depth(cfg, depth, intrinsics, camera_pose, out, depth_scale, checkpoint, top, seed,
                          tuple(centre) if centre else (0.0, 0.0))
 
@@ -199,4 +202,4 @@ def build_parser():
 
 
 if __name__ == "__main__":
-    raise SystemExit(run_main(main, build_parser()))
+    raise SystemExit(run_main(main, build_parser(), temporary_api=TEMPORARY_API))

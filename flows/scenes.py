@@ -17,6 +17,7 @@ from prefect import flow, get_run_logger, task
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.runners import placement, task_runner, unit_workers
+from flows.serve import with_served
 from hgc import parallel
 from hgc.config import Config
 from hgc.hand import load_hand
@@ -36,6 +37,7 @@ def batch_task(data_dir: str, split: str, batch: int, cfg: Config) -> dict:
 
 @flow(name="hgc-scenes")
 def scenes_flow(cfg: Config, data_dir: str = "data", splits: tuple[str, ...] = ("train", "test")) -> dict:
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     logger = get_run_logger()
     start = time.perf_counter()
     location = storage.pulled(data_dir, OBJECTS_DIR, GRASPS_DIR, SCENES_DIR)  # a remote data_dir: its local mirror

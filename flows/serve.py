@@ -5,10 +5,12 @@
 1. Uses the Prefect server at ``PREFECT_API_URL`` when one answers there, else starts one
    in the background on 127.0.0.1 (``prefect server start --background``; stop it with
    ``prefect server stop``) and points the active Prefect profile at it, so that
-   ``prefect deployment run`` in another shell finds it.
+   ``prefect deployment run`` in another shell finds it. A server it started it stops again
+   when it stops (Ctrl-C, SIGTERM), and the profile gets its old value back.
 2. Serves one deployment per flow, named after the config file (``conf/default.yaml`` ->
    ``default``): ``hgc-pipeline/default`` (the main job), ``hgc-objects``, ``hgc-grasps``,
-   ``hgc-scenes``, ``hgc-train``, ``hgc-evaluate`` and ``hgc-clearing``. Their parameters
+   ``hgc-scenes``, ``hgc-train``, ``hgc-evaluate``, ``hgc-clearing`` and ``hgc-predict`` (its
+   depth image, intrinsics and camera pose given as ``--param``). Their parameters
    are the loaded config (typed: the UI shows a form and ``--param`` values are checked)
    and the absolute data directory and tracking URI. It keeps running, executing the runs
    it is sent, until interrupted (Ctrl-C).
@@ -20,6 +22,7 @@ The runner (``run.runner``: local or dask) is the one of the served config.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -28,6 +31,8 @@ from pathlib import Path
 
 from flows.cli import StageArgs, make_parser, run_main
 
+SERVED_CONFIG_ENV = "HGC_SERVED_CONFIG"  # the served config (JSON) for the flow runs this process starts
+TEMPORARY_API = False  # serves on a long-lived server of its own (ensure_server), not a temporary one
 DEFAULT_PORT = 4200  # Prefect's own default
 SERVER_START_TIMEOUT_S = 180  # a first start migrates the server's database (about 20 s here)
 HEALTH_TIMEOUT_S = 2
@@ -42,19 +47,20 @@ def healthy(api_url: str) -> bool:
         return False
 
 
-def ensure_server(port: int, log=print) -> str:
-    """The API URL of a live Prefect server: the one ``PREFECT_API_URL`` names, or a new local one."""
+def ensure_server(port: int, log=print) -> tuple[str, bool]:
+    """(API URL, started here) of a live Prefect server: the one ``PREFECT_API_URL`` names, one
+    already running on the port, or a new local one (started True: :func:`stop_server` it)."""
     named = os.environ.get("PREFECT_API_URL")
     if named:
         if healthy(named):
             log(f"Prefect server: using {named} (PREFECT_API_URL)")
-            return named
+            return named, False
         raise RuntimeError(f"PREFECT_API_URL={named} does not answer; start that server or unset PREFECT_API_URL "
                            f"to let flows.serve start one on 127.0.0.1:{port}")
     url = f"http://127.0.0.1:{port}/api"
     if healthy(url):
         log(f"Prefect server: using the one running at {url}")
-        return url
+        return url, False
     log(f"Prefect server: starting one at {url} (stop it with `prefect server stop`)")
     r = subprocess.run([sys.executable, "-m", "prefect", "server", "start", "--host", "127.0.0.1", "--port",
                         str(port), "--background"], capture_output=True, text=True)
@@ -65,18 +71,31 @@ def ensure_server(port: int, log=print) -> str:
             raise RuntimeError(f"the Prefect server did not answer at {url} within {SERVER_START_TIMEOUT_S} s "
                                f"({tail[0]}); is port {port} taken? pass --port")
         time.sleep(0.5)
-    return url
+    return url, True
 
 
-def point_profile_at(api_url: str, log=print) -> None:
-    """Set ``PREFECT_API_URL`` in the active Prefect profile (for ``prefect deployment run``)."""
+def stop_server(api_url: str, log=print) -> None:
+    """Stop the background server :func:`ensure_server` started (``prefect server stop``)."""
+    subprocess.run([sys.executable, "-m", "prefect", "server", "stop"], capture_output=True, text=True)
+    log(f"Prefect server at {api_url} stopped (it was started by flows.serve)")
+
+
+def point_profile_at(api_url: str, log=print) -> str | None:
+    """Set ``PREFECT_API_URL`` in the active Prefect profile (for ``prefect deployment run``);
+    returns the value it had (None: unset)."""
     from prefect.settings import PREFECT_API_URL, load_current_profile
 
-    if load_current_profile().settings.get(PREFECT_API_URL) == api_url:
-        return
-    subprocess.run([sys.executable, "-m", "prefect", "config", "set", f"PREFECT_API_URL={api_url}"], check=True,
-                   capture_output=True)
-    log(f"Prefect profile: PREFECT_API_URL set to {api_url}")
+    before = load_current_profile().settings.get(PREFECT_API_URL)
+    if before != api_url:
+        _profile_api(api_url)
+        log(f"Prefect profile: PREFECT_API_URL set to {api_url}")
+    return before
+
+
+def _profile_api(value: str | None) -> None:
+    """Set (or unset, None) ``PREFECT_API_URL`` in the active profile."""
+    args = ["set", f"PREFECT_API_URL={value}"] if value else ["unset", "PREFECT_API_URL", "-y"]
+    subprocess.run([sys.executable, "-m", "prefect", "config", *args], check=True, capture_output=True)
 
 
 def deployment_name(config_path: str | None) -> str:
@@ -90,6 +109,7 @@ def build_deployments(args: StageArgs) -> list:
     from flows.grasps import grasps_flow
     from flows.objects import objects_flow
     from flows.pipeline import pipeline_flow
+    from flows.predict import predict_flow
     from flows.runners import task_runner
     from flows.scenes import scenes_flow
     from flows.train import train_flow
@@ -116,15 +136,66 @@ def build_deployments(args: StageArgs) -> list:
          "Evaluate a method in MuJoCo on the test scenes (checkpoint: the shipped model unless given)"),
         (clearing_flow, {**stage, "method": "hgc", "seed": cfg.run.seed, "tracking_uri": uri},
          "Sequential table clearing"),
+        (predict_flow, {"cfg": cfg.to_dict(), "out": str(Path(data) / "predictions") if not remote else "predictions"},
+         "Grasps from a depth image: --param depth=D.png intrinsics=fx,fy,cx,cy camera_pose=POSE.json"),
     ]
     return [f.to_deployment(name=name, parameters=params, description=text, tags=tags)
             for f, params, text in specs]
 
 
 def main(args: StageArgs) -> None:
-    api = ensure_server(args.extra.port)
+    signal.signal(signal.SIGTERM, _interrupt)  # a SIGTERM stops serving as Ctrl-C does (and runs the clean-up)
+    import json
+
+    os.environ[SERVED_CONFIG_ENV] = json.dumps(args.config.to_dict())  # inherited by the flow runs (with_served)
+    api, started = ensure_server(args.extra.port)
     os.environ["PREFECT_API_URL"] = api  # before any Prefect client is made in this process
-    point_profile_at(api)
+    before = point_profile_at(api)
+    try:
+        _serve(args, api, started)
+    finally:
+        if started:  # the server and the profile as they were: no server left behind, no profile pointing at none
+            stop_server(api)
+            if before != api:
+                _profile_api(before)
+
+
+def with_served(cfg):
+    """A run's config (a ``Config`` or one section of it) on top of the served one.
+
+    ``prefect deployment run ... --param cfg='{"train": {"epochs": 3}}'`` replaces the whole
+    ``cfg`` parameter, and pydantic fills what it does not name with the built-in defaults.
+    Every flow calls this first: the settings the run named (pydantic's ``exclude_unset``) go
+    over the config ``flows.serve`` serves (``SERVED_CONFIG_ENV``), so the rest stays as served.
+    Outside a served run (no such variable) ``cfg`` is returned as it is.
+    """
+    import json
+
+    from hgc.config import Config, config_from_dict, section_name
+
+    served = os.environ.get(SERVED_CONFIG_ENV)
+    if not served:
+        return cfg
+    base = json.loads(served)
+    given = cfg.model_dump(mode="json", exclude_unset=True)
+    if isinstance(cfg, Config):
+        return config_from_dict(_deep_merge(base, given))
+    section = section_name(type(cfg))
+    return getattr(config_from_dict({**base, section: _deep_merge(base[section], given)}), section)
+
+
+def _deep_merge(base: dict, top: dict) -> dict:
+    out = dict(base)
+    for k, v in top.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def _serve(args: StageArgs, api: str, started: bool) -> None:
     from prefect import serve
 
     deployments = build_deployments(args)
@@ -132,7 +203,10 @@ def main(args: StageArgs) -> None:
     print(f"serving {len(deployments)} deployments named {name!r}; in another shell:\n"
           f"  prefect deployment run 'hgc-pipeline/{name}' --watch\n"
           f"  prefect deployment run 'hgc-grasps/{name}' --param data_dir=/other/data\n"
-          f"UI: {api.removesuffix('/api')}; Ctrl-C stops serving (the server keeps running)", flush=True)
+          f"  prefect deployment run 'hgc-train/{name}' --param cfg='{{\"train\": {{\"epochs\": 3}}}}' "
+          f"(merged with the served config)\n"
+          f"UI: {api.removesuffix('/api')}; Ctrl-C stops serving"
+          + (" and the server it started" if started else " (the server keeps running)"), flush=True)
     serve(*deployments, print_starting_message=False)
 
 
@@ -143,4 +217,4 @@ def build_parser():
 
 
 if __name__ == "__main__":
-    raise SystemExit(run_main(main, build_parser()))
+    raise SystemExit(run_main(main, build_parser(), temporary_api=TEMPORARY_API))

@@ -18,6 +18,7 @@ from prefect import flow, task
 
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
+from flows.serve import with_served
 from hgc.config import Config
 from hgc.grasps.encoding import GraspCodec
 from hgc.hand import load_hand
@@ -105,6 +106,7 @@ def train_task(cfg: Config, data_dir: str, out: str, tracking_uri: str, resume: 
 @flow(name="hgc-train")
 def train_flow(cfg: Config, data_dir: str = "data", out: str | None = None,
                tracking_uri: str = DEFAULT_TRACKING_URI, resume: str | None = None) -> dict:
+    cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     location = storage.pulled(data_dir, SCENES_DIR, MODELS_DIR)  # a remote data_dir: work on its local mirror
     out = out or str(default_out(location.local))
     result = train_task(cfg, str(location.local), out, tracking_uri, resume, data_dir)

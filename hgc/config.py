@@ -547,6 +547,11 @@ def load_config(path: str | Path | None = None, overrides: typing.Iterable[str] 
     return _validate(tree)
 
 
+def section_name(section_type: type) -> str:
+    """The key of a section class in :class:`Config` (``ObjectsConfig`` -> ``"objects"``)."""
+    return _SECTION_KEYS[section_type]
+
+
 def config_from_dict(tree: dict[str, Any]) -> Config:
     """A :class:`Config` from a plain tree (``Config.to_dict()``, e.g. stored in a checkpoint)."""
     return _validate(tree)

@@ -128,3 +128,47 @@ def labelled_scene(grasp_library):
     hand = load_hand()
     labels, _ = label_scene(root, hand, records, poses, cfg, "drops-0", rng)
     return SceneGraspWorld(hand, records, poses, cfg.scenes.table_half_extent), labels
+
+
+# ----------------------------------------------------------------------- no server left behind
+_SESSION_START_S = float(Path("/proc/uptime").read_text().split()[0]) if Path("/proc/uptime").exists() else None
+_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+LEFTOVER_WAIT_S = 15  # servers being stopped when the session ends get this long to exit
+
+
+def _prefect_servers_started_here() -> list[tuple[int, str]]:
+    """(pid, command line) of Prefect API servers started since this session began (Linux /proc)."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            started = int((d / "stat").read_text().rsplit(")", 1)[1].split()[19]) / _TICKS
+        except (OSError, IndexError, ValueError):
+            continue
+        server = "prefect.server.api.server:create_app" in cmd or ("prefect" in cmd and "server start" in cmd)
+        if server and started >= _SESSION_START_S:
+            found.append((int(d.name), cmd.strip()))
+    return found
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run if a test left a Prefect server running (each costs ~230 MB until killed)."""
+    import signal
+    import time
+
+    if _SESSION_START_S is None:
+        return
+    deadline = time.time() + LEFTOVER_WAIT_S
+    while (left := _prefect_servers_started_here()) and time.time() < deadline:
+        time.sleep(0.5)
+    if left:
+        for pid, _ in left:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+        print("\nPrefect servers left running by the tests (killed now):\n" +
+              "\n".join(f"  {pid}: {cmd[:200]}" for pid, cmd in left))
+        session.exitstatus = 1

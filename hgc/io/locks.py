@@ -13,6 +13,10 @@ lock is held: those temporary files belong to a live writer.
 
 The data directory must be on a local (or flock-capable) file system; elsewhere filelock falls
 back to marker files.
+
+Lock files are created group-writable (``LOCK_MODE``, whatever the umask), so that several
+users of one group can run on a shared data directory; the folders and data files follow the
+writer's umask (``umask 002`` for a shared directory).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from pathlib import Path
 from filelock import FileLock, Timeout
 
 LOCK_SUFFIX = ".lock"
+LOCK_MODE = 0o664  # rw for the owner and the group: another user of the group can take the lock
 
 
 @contextmanager
@@ -40,7 +45,7 @@ def unit_lock(path: str | Path, wait: bool = True, on_wait: Callable[[], None] |
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    lock = FileLock(path)
+    lock = FileLock(path, mode=LOCK_MODE)
     try:
         lock.acquire(timeout=0)
         held = True

@@ -14,8 +14,8 @@ import mujoco
 import numpy as np
 
 from hgc.config import Config, ScenesConfig
+from hgc.grasps.synthesis import object_finished
 from hgc.hand import Hand
-from hgc.io.grasps import grasp_object_ids
 from hgc.io.scene_trials import scene_trials_table, write_scene_trials
 from hgc.io.scenes import SceneView, batch_lock, finished_batches, write_scene_batch
 from hgc.labels.broadcast import broadcast_labels, unlabelled
@@ -48,11 +48,21 @@ class SceneTimes:
 
 
 def scene_object_pool(root, library: ObjectLibrary, split: str) -> list[str]:
-    """Objects of ``split`` that have grasp trials (scenes can only label those)."""
-    with_grasps = set(grasp_object_ids(root))
-    pool = [oid for oid in library.ids(split) if oid in with_grasps]
+    """Every object of the library's ``split``; each must have its grasp trials finished.
+
+    The pool is the split, not whatever the grasp store holds at the moment: scenes made
+    while a grasps run is still going would otherwise depend on how far it got.
+    Raises: FileNotFoundError naming the objects not finished and the command to run.
+    """
+    pool = library.ids(split)
     if not pool:
-        raise FileNotFoundError(f"no {split} objects with grasps under {root}; run `python -m flows.grasps` first")
+        raise FileNotFoundError(f"no {split} objects in the library under {root}; build it with "
+                                "`python -m flows.objects` (objects.test_fraction sets the split)")
+    unfinished = [oid for oid in pool if not object_finished(root, oid)]
+    if unfinished:
+        shown = ", ".join(unfinished[:3]) + (f" and {len(unfinished) - 3} more" if len(unfinished) > 3 else "")
+        raise FileNotFoundError(f"{len(unfinished)} of {len(pool)} {split} objects under {root} have unfinished "
+                                f"grasp trials ({shown}); run `python -m flows.grasps` first")
     return pool
 
 

@@ -43,19 +43,25 @@ def smoke_job(repo_root, tmp_path_factory, prefect_api):
                                 str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
-        stages = ("pipeline", "objects", "grasps", "scenes", "train", "evaluate", "clearing")
+        stages = ("pipeline", "objects", "grasps", "scenes", "train", "evaluate", "clearing", "predict")
         _wait_for_deployments([f"hgc-{stage}/smoke" for stage in stages], serving)
         bad = _prefect("deployment", "run", "hgc-train/smoke", "--param", 'cfg={"train": {"epochs": "many"}}')
         assert bad.returncode != 0 and "epochs" in bad.stdout + bad.stderr  # the typed parameters are checked
         run = _prefect("deployment", "run", "hgc-pipeline/smoke", "--watch", "--watch-timeout", "600", timeout=660)
         assert run.returncode == 0 and "Completed" in run.stdout, run.stdout[-3000:] + run.stderr[-2000:]
-        stage = _prefect("deployment", "run", "hgc-objects/smoke", "--watch", "--watch-timeout", "120", timeout=180)
+        # a run naming one setting keeps the rest as served (else: the built-in 36 objects, 14 families)
+        stage = _prefect("deployment", "run", "hgc-objects/smoke", "--param", 'cfg={"test_fraction": 0.2}',
+                         "--watch", "--watch-timeout", "120", timeout=180)
         assert stage.returncode == 0 and "Completed" in stage.stdout, stage.stdout[-2000:]
     finally:
         os.killpg(serving.pid, signal.SIGTERM)
         serving.wait(timeout=30)
     for sub in ("objects", "grasps", "scenes", "models/hgc-net.pt", "eval/hgc-net.json", "eval/pictures"):
         assert (tmp_path / sub).exists(), sub
+    from hgc.config import load_config
+    from hgc.objects import ObjectLibrary
+
+    assert len(ObjectLibrary(tmp_path)) == load_config(repo_root / "conf" / "smoke.yaml").objects.num_objects
     from hgc.io import SceneStore
 
     store = SceneStore(tmp_path)
@@ -85,6 +91,50 @@ def test_main_job_as_deployment_then_cli(repo_root, smoke_job):
         c = subprocess.run([sys.executable, str(contract), what, str(arg)], cwd=repo_root, capture_output=True,
                            text=True)
         assert c.returncode == 0, f"{what}: {c.stderr[-2000:]}"
+
+
+def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_path):
+    """The installed `hgc` command: a test view rendered as a depth camera sees it (16-bit PNG in
+    mm, intrinsics, camera pose), then `hgc predict` on those files prints ranked grasps and
+    writes JSON, triples and a picture; the cloud it predicted on lies on the view's stored cloud."""
+    import json
+
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    from hgc.config import load_config
+    from hgc.io import SceneStore
+    from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth
+    from hgc.sim.camera import depth_to_points
+
+    root, _ = smoke_job
+    hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
+    r = subprocess.run([hgc, "predict", "--from-view", "test:0", "--config", "conf/smoke.yaml", "--data-dir",
+                        str(root), "--out", str(tmp_path / "files"), "--top", "3"], cwd=repo_root,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    files = tmp_path / "files"
+    intrinsics = (files / "intrinsics.txt").read_text().strip()
+    r = subprocess.run([hgc, "predict", "--depth", str(files / "depth.png"), "--intrinsics", intrinsics,
+                        "--camera-pose", str(files / "camera_pose.json"), "--config", "conf/smoke.yaml",
+                        "--out", str(tmp_path / "out"), "--top", "3"], cwd=repo_root, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "rank" in r.stdout and "written" in r.stdout
+    res = json.loads((tmp_path / "out" / "grasps.json").read_text())
+    assert res["grasps_total"] == len(res["grasps"]) > 0 and res["grasps"][0]["rank"] == 1
+    scores = [g["score"] for g in res["grasps"]]
+    assert scores == sorted(scores, reverse=True)
+    assert np.load(tmp_path / "out" / "grasps.npz")["squeeze_qpos"].shape == (res["grasps_total"], 27)
+    assert (tmp_path / "out" / "grasps.png").stat().st_size > 10_000
+    # the depth files back-projected land on the scenes stage's own (noisy) cloud of that view
+    depth = read_depth(files / "depth.png")
+    pts, _ = depth_to_points(depth, parse_intrinsics(intrinsics, depth.shape[1], depth.shape[0]),
+                             read_camera_pose(files / "camera_pose.json"))
+    stored = SceneStore(root, "test").view(0).points
+    noise = load_config(repo_root / "conf" / "smoke.yaml").scenes.depth_noise
+    gap, _ = cKDTree(pts).query(stored)
+    assert np.percentile(gap, 95) < 4 * noise + 0.002, np.percentile(gap, 95)
 
 
 def check_training_run(uri: str) -> None:

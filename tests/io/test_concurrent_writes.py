@@ -172,3 +172,21 @@ def test_second_object_builder_waits_then_reads_the_built_object(tmp_path):
     assert out["meta"] == first == read_object_meta(tmp_path, spec.object_id)
     assert (tmp_path / "objects" / spec.object_id / "meta.json").stat().st_mtime_ns == mtime, "built twice"
     assert remove_stale_temp(tmp_path) == 1 and not stale.exists()
+
+
+def test_lock_files_are_group_writable_whatever_the_umask(tmp_path):
+    """A data directory shared by a group: another user must be able to open (and so take) a lock
+    file the first user created under the common umask 022."""
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        with chunk_lock(tmp_path, "obj", 0) as held:
+            assert held
+        locks = list(tmp_path.rglob("*.lock"))
+        assert locks
+        for p in locks:
+            mode = stat.S_IMODE(p.stat().st_mode)
+            assert mode & stat.S_IWGRP and mode & stat.S_IRGRP, oct(mode)
+    finally:
+        os.umask(old)

@@ -56,3 +56,28 @@ def test_another_scene_gives_other_views(views):
     root, cfg, lib, vs = views
     other, _, _ = make_scene_views(root, load_hand(), lib, "train", 1, cfg)
     assert not np.array_equal(other[0].points, vs[0].points)
+
+
+def test_scene_pool_is_the_split_and_needs_every_objects_grasps(grasp_library, tmp_path):
+    """Scenes draw from the library's split, not from what the grasp store holds: an object
+    whose trials are not all on disk stops the stage, named, instead of leaving the pool."""
+    import shutil
+
+    from hgc.io.grasps import GRASPS_DIR, object_dir
+    from hgc.io.objects import OBJECTS_DIR
+    from hgc.labels.views import scene_object_pool
+    from hgc.objects import ObjectLibrary
+
+    root, _ = grasp_library
+    copy = tmp_path / "data"
+    for sub in (OBJECTS_DIR, GRASPS_DIR):
+        shutil.copytree(root / sub, copy / sub)
+    library = ObjectLibrary(copy)
+    assert scene_object_pool(copy, library, "train") == library.ids("train")
+    victim = library.ids("train")[1]
+    parts = sorted(object_dir(copy, victim).glob("part-*.parquet"))
+    parts[-1].unlink()  # the last chunk of its plan is missing: a grasps run still going, or killed
+    with pytest.raises(FileNotFoundError, match=f"unfinished grasp trials \\({victim}\\).*flows.grasps"):
+        scene_object_pool(copy, library, "train")
+    with pytest.raises(FileNotFoundError, match="no test objects"):
+        scene_object_pool(copy, library, "test")

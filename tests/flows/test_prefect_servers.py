@@ -1,0 +1,87 @@
+"""No Prefect server outlives the command that started it: a flow killed with SIGKILL, and
+`flows.serve` stopped with SIGTERM, leave none behind (nor a profile pointing at a dead one)."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from flows.serve import healthy
+
+WAIT_S = 180  # a first server start migrates a new database
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _fresh_env(tmp_path) -> dict:
+    """No API named and a Prefect home of its own: the command must start (and stop) a server."""
+    env = {k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"}
+    env["PREFECT_HOME"] = str(tmp_path / "prefect-home")
+    return env
+
+
+def _read_until(proc: subprocess.Popen, pattern: str, timeout: float) -> re.Match:
+    deadline = time.time() + timeout
+    seen = []
+    while time.time() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            assert proc.poll() is None, "".join(seen)[-3000:]
+            continue
+        seen.append(line)
+        m = re.search(pattern, line)
+        if m:
+            return m
+    raise AssertionError(f"no {pattern!r} within {timeout} s: {''.join(seen)[-3000:]}")
+
+
+def test_a_flow_killed_with_sigkill_leaves_no_server(repo_root, tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "flows.objects", "--config", "conf/smoke.yaml", "--data-dir",
+                             str(tmp_path / "data")], cwd=repo_root, env=_fresh_env(tmp_path),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    m = _read_until(proc, r"temporary Prefect server at (\S+) \(pid (\d+)\)", WAIT_S)
+    url, server = m.group(1), int(m.group(2))
+    assert healthy(url)
+    proc.kill()
+    proc.wait(timeout=30)
+    deadline = time.time() + 30
+    while _alive(server) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not _alive(server), f"the temporary server (pid {server}) outlived its killed flow"
+    assert not healthy(url)
+
+
+@pytest.mark.slow
+def test_serve_stops_the_server_it_started(repo_root, tmp_path):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = _fresh_env(tmp_path)
+    proc = subprocess.Popen([sys.executable, "-m", "flows.serve", "--config", "conf/smoke.yaml", "--data-dir",
+                             str(tmp_path / "data"), "--port", str(port)], cwd=repo_root, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        _read_until(proc, r"serving \d+ deployments", WAIT_S)
+        url = f"http://127.0.0.1:{port}/api"
+        assert healthy(url)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert not healthy(url), "flows.serve left the server it started running"
+    view = subprocess.run([sys.executable, "-m", "prefect", "config", "view"], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert url not in view.stdout  # the profile no longer names the stopped server
