@@ -27,7 +27,7 @@ from flows.cli import StageArgs, make_parser, run_main
 from flows.evaluate import evaluate_flow, write_results
 from flows.grasps import grasps_flow
 from flows.objects import objects_flow
-from flows.runners import task_runner
+from flows.runners import stage_runners
 from flows.scenes import scenes_flow
 from flows.serve import with_served
 from flows.train import MODELS_DIR, default_out, train_flow
@@ -168,13 +168,14 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
     status = "reused" if "built 0," in objects else "done"  # objects_flow's summary line: "built N, skipped M"
     stage("objects", status, t, f"{len(library.ids('train'))} train + {len(library.ids('test'))} test objects")
 
-    t = time.perf_counter()
-    grasps = grasps_flow.with_options(task_runner=task_runner(cfg))(cfg, data_dir, "all")
-    stage("grasps", "done" if grasps["simulated"] else "reused", t, _grasp_figures(grasps))
+    with stage_runners(cfg) as runner:  # run.runner=dask: one cluster for both fan-out stages
+        t = time.perf_counter()
+        grasps = grasps_flow.with_options(task_runner=runner())(cfg, data_dir, "all")
+        stage("grasps", "done" if grasps["simulated"] else "reused", t, _grasp_figures(grasps))
 
-    t = time.perf_counter()
-    scenes = scenes_flow.with_options(task_runner=task_runner(cfg))(cfg, data_dir, ("train", "test"))
-    stage("scenes", "done" if scenes["batches"] else "reused", t, _scene_figures(scenes))
+        t = time.perf_counter()
+        scenes = scenes_flow.with_options(task_runner=runner())(cfg, data_dir, ("train", "test"))
+        stage("scenes", "done" if scenes["batches"] else "reused", t, _scene_figures(scenes))
 
     t = time.perf_counter()
     finished, resume = training_state(cfg, local)

@@ -17,13 +17,15 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 from prefect.settings import PREFECT_API_URL
 from prefect.task_runners import TaskRunner, ThreadPoolTaskRunner
 
 from hgc.config import Config
 
-__all__ = ["task_runner", "local_cluster", "unit_workers", "placement"]
+__all__ = ["task_runner", "stage_runners", "local_cluster", "unit_workers", "placement"]
 
 
 def task_runner(cfg: Config) -> TaskRunner:
@@ -48,6 +50,28 @@ def task_runner(cfg: Config) -> TaskRunner:
         return DaskTaskRunner(address=cfg.run.dask_address)
     return DaskTaskRunner(cluster_class=local_cluster,
                           cluster_kwargs={"n_workers": cfg.run.workers, "threads_per_worker": 1, "processes": True})
+
+
+@contextmanager
+def stage_runners(cfg: Config) -> Iterator[Callable[[], TaskRunner]]:
+    """For a job of several fan-out stages (the main job): yields a function giving each stage
+    its task runner, all on one Dask cluster.
+
+    With ``run.runner=dask`` and no ``run.dask_address`` each stage's runner would start its
+    own ``LocalCluster`` (~6 s each); here one is started for the block and every stage's
+    runner connects to it; it is closed when the block ends. Otherwise: :func:`task_runner`.
+    """
+    if cfg.run.runner != "dask" or cfg.run.dask_address:
+        yield lambda: task_runner(cfg)
+        return
+    task_runner(cfg)  # the same checks (prefect-dask installed) before a cluster is started
+    from prefect_dask import DaskTaskRunner
+
+    cluster = local_cluster(n_workers=cfg.run.workers, threads_per_worker=1, processes=True)
+    try:
+        yield lambda: DaskTaskRunner(address=cluster.scheduler_address)
+    finally:
+        cluster.close()
 
 
 def local_cluster(**kwargs):

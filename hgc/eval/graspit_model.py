@@ -23,10 +23,10 @@ from scipy.spatial import cKDTree
 from hgc.geometry import quat_to_matrix
 from hgc.grasps.candidates import ACTIVE_FINGER_MOTION, closing_points
 from hgc.hand import Hand
+from hgc.hand.grasp_types import NUM_TYPES
 from hgc.hand.kinematics import geom_poses, link_poses
 from hgc.sim.drop import bounding_radius
 
-NUM_TYPES = 5
 FINGER_NAMES = ("palm", "thumb", "fore", "middle", "ring", "little")  # index 0 = the palm, 1-5 the fingers
 AMPLITUDES = 21  # grid of synergy amplitudes in [0, 1] (steps of 0.05: ~1-3 deg per joint)
 GEOM_SPACING = 0.012  # m, spacing of the sample rings along a capsule

@@ -32,7 +32,6 @@ import numpy as np
 
 from hgc.geometry import matrix_to_quat, quat_to_matrix
 
-NUM_TYPES = 5
 NUM_JOINTS = 20
 # A joint whose presets move less than this (rad) is normalized by this span instead, so
 # a small slip of a nearly fixed joint does not become a huge normalized target.

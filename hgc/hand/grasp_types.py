@@ -11,6 +11,9 @@ import yaml
 
 from hgc.hand.description import HandDescription
 
+# The five grasp types of the paper (parallel extension, pen pinch, palmar pinch, precision
+# sphere, medium wrap): every label array, store column and network head is sized by this.
+NUM_TYPES = 5
 LIMIT_TOLERANCE = 1e-4  # rad; presets are whole degrees, limits rounded to 4 decimals (5 deg = 0.08727)
 
 
@@ -62,4 +65,7 @@ def load_grasp_types(path: Path, desc: HandDescription, fingers: tuple[str, ...]
             arrays[which] = np.clip(rad, lim[:, 0], lim[:, 1])
             arrays[which].setflags(write=False)
         out[name] = GraspType(name=name, index=k, init=arrays["init"], final=arrays["final"])
+    if len(types) != NUM_TYPES:
+        raise ValueError(f"{path}: {len(types)} grasp types; the stores and the network hold exactly {NUM_TYPES} "
+                         "(hgc.hand.grasp_types.NUM_TYPES)")
     return out

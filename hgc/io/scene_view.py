@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-NUM_TYPES = 5
+from hgc.hand.grasp_types import NUM_TYPES
+
 NUM_JOINTS = 20
 QUAT_TOL = 1e-3  # allowed deviation of a stored quaternion's norm from 1 (float32 labels)
 

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from hgc.labels.scene_grasps import NUM_TYPES, ObjectLabels
+from hgc.hand.grasp_types import NUM_TYPES
+from hgc.labels.scene_grasps import ObjectLabels
 
 
 @dataclass(frozen=True)

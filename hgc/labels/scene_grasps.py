@@ -44,6 +44,7 @@ from hgc.geometry import make_pose, matrix_to_quat, quat_to_matrix
 from hgc.grasps.candidates import make_candidates
 from hgc.hand import Hand
 from hgc.hand.collision import make_manager
+from hgc.hand.grasp_types import NUM_TYPES
 from hgc.io.grasps import read_object_grasps
 from hgc.labels.robustness import robustness
 from hgc.objects.collision import fcl_objects
@@ -53,7 +54,6 @@ from hgc.sim.drop import TABLE_THICKNESS
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
 
-NUM_TYPES = 5
 FCL_CHECKS_PER_TRIAL = 80  # proposals checked with FCL per trial granted, at most (bounds the filter time)
 
 

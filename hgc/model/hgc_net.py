@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from hgc.grasps.encoding import AZIMUTH, DEPTH, ELEVATION, INPLANE, NUM_JOINTS, NUM_TYPES
+from hgc.grasps.encoding import AZIMUTH, DEPTH, ELEVATION, INPLANE, NUM_JOINTS
+from hgc.hand.grasp_types import NUM_TYPES
 from hgc.model.pointnet2 import PointNet2Backbone
 
 HEIGHT_FEATURE_SCALE = 10.0  # the per-point input feature is 10 x height above the table (m), ~[0, 2]

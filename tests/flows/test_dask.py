@@ -43,6 +43,25 @@ def test_dask_runner_runs_units_inline_on_the_named_scheduler():
                                                               "processes": True}
 
 
+def test_the_stages_of_one_job_share_one_local_cluster():
+    """The main job's fan-out stages connect to one cluster started for the job, which is gone after."""
+    pytest.importorskip("prefect_dask", reason='needs prefect-dask: pip install -e ".[dask]"')
+    from distributed import Client
+
+    from flows.runners import stage_runners
+
+    cfg = load_config(None, ["run.runner=dask", "run.workers=1"])
+    with stage_runners(cfg) as runner:
+        first, second = runner(), runner()
+        assert first.address is not None and first.address == second.address
+        with Client(first.address, timeout=30) as client:
+            assert len(client.scheduler_info()["workers"]) == 1
+    with pytest.raises(OSError), Client(first.address, timeout=3):
+        pass  # closed with the job
+    with stage_runners(cfg.replace(run=cfg.run.replace(runner="local"))) as runner:
+        assert isinstance(runner(), ThreadPoolTaskRunner)
+
+
 def test_dask_runner_without_prefect_dask_says_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "prefect_dask", None)  # import fails as if not installed
     with pytest.raises(RuntimeError, match=r'run\.runner.*pip install -e "\.\[dask\]"'):

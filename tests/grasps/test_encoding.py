@@ -124,10 +124,19 @@ def test_bins_round_trip_and_range(spec):
     assert np.allclose(spec.decode(b, r), v)
 
 
-def test_public_code_bins():
-    assert (AZIMUTH.count, ELEVATION.count, INPLANE.count, DEPTH.count) == (6, 6, 12, 8)
-    assert np.isclose(np.rad2deg(AZIMUTH.width), 60) and np.isclose(np.rad2deg(ELEVATION.width), 15)
-    assert np.isclose(np.rad2deg(INPLANE.width), 30) and np.isclose(DEPTH.width, 0.01)
+def test_values_fall_in_the_public_codes_bins():
+    """Known values land in the bins of the public code (azimuth 6 x 60 deg from 0, elevation
+    6 x 15 deg from 0, in-plane 12 x 30 deg from -180, depth 8 x 1 cm from 0), with residuals
+    that measure the offset from the bin centre in bin widths."""
+    deg = np.deg2rad
+    cases = [(AZIMUTH, deg([1, 59, 61, 181, 359]), [0, 0, 1, 3, 5], [-29 / 60, 29 / 60, -29 / 60, -29 / 60, 29 / 60]),
+             (ELEVATION, deg([0.5, 14, 16, 89]), [0, 0, 1, 5], [-7 / 15, 6.5 / 15, -6.5 / 15, 6.5 / 15]),
+             (INPLANE, deg([-179, -151, -149, 0, 179]), [0, 0, 1, 6, 11], [-14 / 30, 14 / 30, -14 / 30, -0.5, 14 / 30]),
+             (DEPTH, np.array([0.001, 0.0099, 0.0101, 0.075]), [0, 0, 1, 7], [-0.4, 0.49, -0.49, 0.0])]
+    for spec, values, bins, residuals in cases:
+        b, r = spec.encode(values)
+        assert b.tolist() == bins, spec.name
+        assert np.allclose(r, residuals, atol=1e-9), (spec.name, r)
 
 
 def test_label_encode_decode_round_trip(codec):

@@ -154,6 +154,10 @@ def test_bad_presets_are_rejected_with_the_file_named(tmp_path):
     uncoupled.write_text(bad.read_text().replace("[0, 90, 5, 5]", "[0, 5, 5, 9]"))
     with pytest.raises(ValueError, match="must equal OUT"):
         load_hand("hit_dlr2", presets=uncoupled)
+    one = tmp_path / "one.yaml"
+    one.write_text(bad.read_text().replace("[0, 90, 5, 5]", "[0, 5, 5, 5]"))  # valid presets, but one type of five
+    with pytest.raises(ValueError, match="one.yaml: 1 grasp types.*exactly 5"):
+        load_hand("hit_dlr2", presets=one)
     with pytest.raises(ValueError, match="unknown hand"):
         load_hand("shadow")
 
