@@ -77,9 +77,9 @@ def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParse
              argv: Sequence[str] | None = None, temporary_api: bool = True) -> int:
     """Parse, run ``main`` and turn any failure into one line on stderr and exit code 1.
 
-    With ``temporary_api`` and no Prefect API named (``PREFECT_API_URL``, the profile), the
-    flows run on a temporary local server that dies with this process, even on SIGKILL
-    (``flows.prefect_server``); not for a process of a multi-process (torchrun) training.
+    With ``temporary_api``, a temporary Prefect server that the flows start (no Prefect API
+    named: ``PREFECT_API_URL``, the profile) dies with this process, even on SIGKILL
+    (``flows.prefect_server``).
     Set ``HGC_TRACEBACK=1`` to see the full traceback (also in Prefect's console log lines,
     which otherwise show a failed task's or flow's message without it; the Prefect UI keeps it).
     """
@@ -87,13 +87,10 @@ def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParse
         quiet_console_tracebacks()
     try:
         args = parse_stage_args(parser, argv)
-        if temporary_api and int(os.environ.get("WORLD_SIZE", "1")) == 1:
-            from flows.prefect_server import api_configured, temporary_server
+        if temporary_api:
+            from flows.prefect_server import servers_die_with_this_process
 
-            if not api_configured():
-                with temporary_server(log=lambda line: print(line, flush=True)):
-                    main(args)
-                return 0
+            servers_die_with_this_process()
         main(args)
     except ConfigError as e:
         print(f"{parser.prog}: config error: {e}", file=sys.stderr)

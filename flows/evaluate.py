@@ -264,6 +264,7 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
     storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
     for n, out in enumerate(outs):
         out["scene_root"] = scene_root
+        out["evaluate"] = cfg.to_dict()["evaluate"]  # the settings it ran with (the planner's budget, ...)
         params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"],
                   "views": out["views"], "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "",
                   "mode": out["mode"], "friction": out["friction"] if out["friction"] is not None else "as built",

@@ -1,35 +1,26 @@
-"""A temporary local Prefect API server that dies with the command that started it.
+"""Prefect's temporary API server, made to die with the command that started it.
 
 Without ``PREFECT_API_URL`` (in the environment or the active profile) Prefect starts a
-temporary server for each flow run, as a child process that it stops at a normal exit. A
-flow killed with SIGKILL never gets there, and the server stays (about 230 MB each). The
-flows' command line (``flows.cli.run_main``) starts that server itself instead, as a child
-the kernel terminates when the command dies, however it dies (Linux ``PR_SET_PDEATHSIG``),
-and points ``PREFECT_API_URL`` at it for the command's flows.
-
-The server is Prefect's own API app (``prefect.server.api.server:create_app`` under
-uvicorn, UI off), the one Prefect's temporary server runs, on the same database
-(``PREFECT_HOME``).
+temporary server at a flow's first run, as a child process that it stops at a normal exit
+(``atexit``). A flow killed with SIGKILL never gets there, and the server stays (about
+230 MB each: two kills of ``flows.grasps`` in an afternoon left two). The flows' command
+line (``flows.cli.run_main``) calls :func:`servers_die_with_this_process` first: Prefect
+then starts that child with Linux's ``PR_SET_PDEATHSIG``, so the kernel terminates it
+when the command dies, however it dies. The server is still started only when a flow
+runs (a bad input fails before, at no cost), and it is Prefect's own.
 """
 
 from __future__ import annotations
 
 import ctypes
-import os
+import importlib.abc
 import signal
-import socket
 import subprocess
 import sys
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from pathlib import Path
+import threading
 
-from flows.serve import healthy
-
-START_TIMEOUT_S = 120  # a first start migrates the database (~20 s on a loaded 2-core machine)
-STOP_TIMEOUT_S = 10
 PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h)
+_lock = threading.Lock()
 
 
 def _die_with_parent() -> None:
@@ -40,58 +31,65 @@ def _die_with_parent() -> None:
         pass
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+SERVER_MODULE = "prefect.server.api.server"  # imported by Prefect only when it starts a temporary server (~2-7 s)
 
 
-def api_configured() -> bool:
-    """A Prefect API is named (environment or active profile): flows talk to it, nothing to start."""
-    if os.environ.get("PREFECT_API_URL"):
-        return True
-    from prefect.settings import get_current_settings
+def servers_die_with_this_process() -> None:
+    """Prefect's temporary servers started by this process get ``PR_SET_PDEATHSIG``.
 
-    return bool(get_current_settings().api.url)
-
-
-@contextmanager
-def temporary_server(log=None) -> Iterator[str]:
-    """Start the server, set ``PREFECT_API_URL`` for this process while the block runs; yield its URL.
-
-    Stops the server when the block ends; if this process is killed the kernel stops it.
+    The server module is patched (:func:`_patch`) when Prefect first imports it, not now:
+    importing it costs seconds, and a command that fails on its input never needs it.
     """
-    import prefect
+    if SERVER_MODULE in sys.modules:
+        _patch(sys.modules[SERVER_MODULE])
+    elif not any(isinstance(f, _PatchOnImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _PatchOnImport())
 
-    port = _free_port()
-    url = f"http://127.0.0.1:{port}/api"
-    env = {**os.environ, "PREFECT_UI_ENABLED": "0", "PREFECT__SERVER_EPHEMERAL": "1"}
-    env.pop("PREFECT_API_URL", None)
-    proc = subprocess.Popen([sys.executable, "-m", "uvicorn", "--app-dir", str(Path(prefect.__file__).parent.parent),
-                             "--factory", "prefect.server.api.server:create_app", "--host", "127.0.0.1",
-                             "--port", str(port), "--log-level", "error", "--lifespan", "on"],
-                            env=env, stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
-    try:
-        deadline = time.time() + START_TIMEOUT_S
-        while not healthy(url):
-            if proc.poll() is not None or time.time() > deadline:
-                raise RuntimeError(f"the temporary Prefect server did not start at {url} (exit code "
-                                   f"{proc.poll()}); set PREFECT_API_URL to a running server instead")
-            time.sleep(0.2)
-        if log is not None:
-            log(f"temporary Prefect server at {url} (pid {proc.pid}); it stops with this command")
-        from prefect.settings import PREFECT_API_URL, temporary_settings
 
-        os.environ["PREFECT_API_URL"] = url  # child processes (worker pools, Dask) inherit it
-        try:
-            with temporary_settings(updates={PREFECT_API_URL: url}):  # this process: settings are read at import
-                yield url
-        finally:
-            os.environ.pop("PREFECT_API_URL", None)
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=STOP_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+class _PatchOnImport(importlib.abc.MetaPathFinder):
+    """Finds nothing itself; wraps the loader of :data:`SERVER_MODULE` to patch it once loaded."""
+
+    def find_spec(self, fullname, path, target=None):
+        if fullname != SERVER_MODULE:
+            return None
+        for finder in sys.meta_path:
+            if finder is self:
+                continue
+            spec = finder.find_spec(fullname, path, target) if hasattr(finder, "find_spec") else None
+            if spec is not None and spec.loader is not None and hasattr(spec.loader, "exec_module"):
+                run = spec.loader.exec_module
+
+                def exec_and_patch(module, run=run):
+                    run(module)
+                    _patch(module)
+                spec.loader.exec_module = exec_and_patch
+                return spec
+        return None
+
+
+def _patch(server) -> bool:
+    """Wrap the one method that spawns the server (``SubprocessASGIServer._run_uvicorn_command``)
+    so that its ``subprocess.Popen`` call passes a ``preexec_fn``. False, changing nothing, if
+    this Prefect version has no such method (its servers then behave as before)."""
+    cls = getattr(server, "SubprocessASGIServer", None)
+    spawn = getattr(cls, "_run_uvicorn_command", None)
+    if spawn is None or getattr(spawn, "_dies_with_parent", False):
+        return spawn is not None
+
+    def spawn_dying_with_parent(self):
+        with _lock:  # subprocess.Popen is swapped for the duration of this one call
+            popen = subprocess.Popen
+
+            def popen_with_deathsig(*args, **kwargs):
+                kwargs.setdefault("preexec_fn", _die_with_parent)
+                return popen(*args, **kwargs)
+
+            subprocess.Popen = popen_with_deathsig
+            try:
+                return spawn(self)
+            finally:
+                subprocess.Popen = popen
+
+    spawn_dying_with_parent._dies_with_parent = True
+    cls._run_uvicorn_command = spawn_dying_with_parent
+    return True

@@ -131,25 +131,32 @@ def labelled_scene(grasp_library):
 
 
 # ----------------------------------------------------------------------- no server left behind
-_SESSION_START_S = float(Path("/proc/uptime").read_text().split()[0]) if Path("/proc/uptime").exists() else None
-_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+# Every process the tests start inherits this marker; a Prefect server carrying it at the end of
+# the session was left behind by a test (other jobs on the machine never carry it).
+SESSION_MARKER = f"HGC_TEST_SESSION={os.getpid()}-{os.urandom(4).hex()}"
+os.environ["HGC_TEST_SESSION"] = SESSION_MARKER.split("=", 1)[1]
 LEFTOVER_WAIT_S = 15  # servers being stopped when the session ends get this long to exit
 
 
 def _prefect_servers_started_here() -> list[tuple[int, str]]:
-    """(pid, command line) of Prefect API servers started since this session began (Linux /proc)."""
+    """(pid, command line) of Prefect API servers started by this test session's subprocesses (Linux /proc)."""
     found = []
-    for d in Path("/proc").iterdir():
+    proc = Path("/proc")
+    if not proc.is_dir():
+        return found
+    for d in proc.iterdir():
         if not d.name.isdigit():
             continue
         try:
             cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            started = int((d / "stat").read_text().rsplit(")", 1)[1].split()[19]) / _TICKS
-        except (OSError, IndexError, ValueError):
+            server = "prefect.server.api.server:create_app" in cmd or ("prefect" in cmd and "server start" in cmd)
+            if not server or SESSION_MARKER.encode() not in (d / "environ").read_bytes().split(b"\0"):
+                continue
+            if int((d / "stat").read_text().rsplit(")", 1)[1].split()[1]) == os.getpid():
+                continue  # this process's own temporary server (in-process flows): Prefect stops it at exit
+        except OSError:
             continue
-        server = "prefect.server.api.server:create_app" in cmd or ("prefect" in cmd and "server start" in cmd)
-        if server and started >= _SESSION_START_S:
-            found.append((int(d.name), cmd.strip()))
+        found.append((int(d.name), cmd.strip()))
     return found
 
 
@@ -158,8 +165,6 @@ def pytest_sessionfinish(session, exitstatus):
     import signal
     import time
 
-    if _SESSION_START_S is None:
-        return
     deadline = time.time() + LEFTOVER_WAIT_S
     while (left := _prefect_servers_started_here()) and time.time() < deadline:
         time.sleep(0.5)

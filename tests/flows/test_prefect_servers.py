@@ -45,20 +45,39 @@ def _read_until(proc: subprocess.Popen, pattern: str, timeout: float) -> re.Matc
     raise AssertionError(f"no {pattern!r} within {timeout} s: {''.join(seen)[-3000:]}")
 
 
+def _server_children(pid: int) -> list[int]:
+    """Prefect API servers (uvicorn) whose parent is ``pid``."""
+    out = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            ppid = int(open(f"/proc/{d}/stat").read().rsplit(")", 1)[1].split()[1])
+            cmd = open(f"/proc/{d}/cmdline", "rb").read()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == pid and b"prefect.server.api.server" in cmd:
+            out.append(int(d))
+    return out
+
+
 def test_a_flow_killed_with_sigkill_leaves_no_server(repo_root, tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "flows.objects", "--config", "conf/smoke.yaml", "--data-dir",
+    """No API named: the flow's temporary server is Prefect's, started at the flow; killing the
+    flow with SIGKILL (no atexit, no finally) takes the server down with it."""
+    proc = subprocess.Popen([sys.executable, "-m", "flows.objects", "--config", "conf/default.yaml", "--data-dir",
                              str(tmp_path / "data")], cwd=repo_root, env=_fresh_env(tmp_path),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    m = _read_until(proc, r"temporary Prefect server at (\S+) \(pid (\d+)\)", WAIT_S)
-    url, server = m.group(1), int(m.group(2))
-    assert healthy(url)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + WAIT_S
+    while not (servers := _server_children(proc.pid)):
+        assert proc.poll() is None, "the flow ended before its server was seen"
+        assert time.time() < deadline, "no temporary Prefect server started"
+        time.sleep(0.2)
     proc.kill()
     proc.wait(timeout=30)
     deadline = time.time() + 30
-    while _alive(server) and time.time() < deadline:
+    while any(_alive(p) for p in servers) and time.time() < deadline:
         time.sleep(0.2)
-    assert not _alive(server), f"the temporary server (pid {server}) outlived its killed flow"
-    assert not healthy(url)
+    assert not any(_alive(p) for p in servers), f"the temporary server {servers} outlived its killed flow"
 
 
 @pytest.mark.slow

@@ -1,0 +1,123 @@
+"""Results tables (markdown) from ``flows.evaluate`` JSON files, with each row's MLflow run id.
+
+    python -m hgc.eval.tables protocols r1.json r2.json ...   # methods x protocols, each at its own friction
+    python -m hgc.eval.tables friction r1.json ...            # SR / CR against friction, per method and protocol
+    python -m hgc.eval.tables budget g55.json g220.json ...   # the planner: SR / CR against its SA steps
+
+``NAME=FILE`` names a file's rows (the method column; for ``budget``, the SA steps).
+
+A JSON of several protocols (``--mode a,b --friction x,y``) holds one summary per
+(mode, friction) in ``protocols``; every summary carries its own ``mlflow_run_id``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+# The friction each protocol is defined at: ours and the paper's as built (hand and objects
+# 1.0), DexGraspBench's 0.6 (hgc.sim.dexgraspbench.FRICTION). None = as built.
+OWN_FRICTION = {"approach": (None, 1.0), "placed": (None, 1.0), "dexgraspbench": (None, 0.6)}
+MODES = ("approach", "placed", "dexgraspbench")
+
+
+def summaries(paths) -> list[dict]:
+    """Every (method, mode, friction) summary in the files, with ``steps`` (the planner's SA steps) when given."""
+    out = []
+    for p in paths:
+        data = json.loads(Path(p).read_text())
+        for s in data.get("protocols", [data]):
+            out.append({**s, "file": str(p)})
+    return out
+
+
+def rate(s: dict, key: str) -> str:
+    lo, hi = s.get(f"{key}_ci95") or (None, None)
+    ci = "" if lo is None else f" [{100 * lo:.1f}, {100 * hi:.1f}]"
+    return f"{100 * s[key]:.1f}%{ci}"
+
+
+def run_id(s: dict) -> str:
+    return f"`{s.get('mlflow_run_id', '')[:8]}`" if s.get("mlflow_run_id") else "-"
+
+
+def label(s: dict) -> str:
+    return s.get("label") or s["method"]
+
+
+def protocols_table(rows: list[dict]) -> str:
+    """One row per method, one column pair per protocol at its own friction."""
+    methods = list(dict.fromkeys(label(s) for s in rows))
+    head = "| method | " + " | ".join(f"{m}: SR | CR" for m in MODES) + " | attempts | runs |"
+    lines = [head, "| --- " * (2 + 2 * len(MODES) + 1) + "|"]
+    for m in methods:
+        cells, ids, attempts = [], [], ""
+        for mode in MODES:
+            hit = [s for s in rows if label(s) == m and s.get("mode") == mode
+                   and s.get("friction") in OWN_FRICTION[mode]]
+            if hit:
+                cells += [rate(hit[0], "success_rate"), rate(hit[0], "completion_rate")]
+                ids.append(run_id(hit[0]))
+                attempts = str(hit[0]["attempts"])
+            else:
+                cells += ["-", "-"]
+        lines.append(f"| {m} | " + " | ".join(cells) + f" | {attempts} | {', '.join(ids)} |")
+    return "\n".join(lines)
+
+
+def friction_table(rows: list[dict]) -> str:
+    """SR / CR per (method, protocol) row, one column per friction."""
+    frictions = sorted({1.0 if s.get("friction") is None else s["friction"] for s in rows})
+    lines = ["| method | protocol | " + " | ".join(f"μ {f:g}: SR / CR" for f in frictions) + " | runs |",
+             "| --- " * (3 + len(frictions)) + "|"]
+    for m in dict.fromkeys(label(s) for s in rows):
+        for mode in MODES:
+            mine = {1.0 if s.get("friction") is None else s["friction"]: s for s in rows
+                    if label(s) == m and s.get("mode") == mode}
+            if not mine:
+                continue
+            cells = [f"{100 * mine[f]['success_rate']:.1f} / {100 * mine[f]['completion_rate']:.1f}%"
+                     if f in mine else "-" for f in frictions]
+            lines.append(f"| {m} | {mode} | " + " | ".join(cells) + " | "
+                         + ", ".join(run_id(mine[f]) for f in frictions if f in mine) + " |")
+    return "\n".join(lines)
+
+
+def budget_table(rows: list[dict]) -> str:
+    """The planner's rows by SA steps: SR, CR, seconds per scene (4 views share one plan), run."""
+    lines = ["| SA steps | s per scene (measured) | SR | CR | attempts | force closure at the stall | outcomes | run |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for s in sorted(rows, key=lambda s: s.get("graspit_steps", 0)):
+        per_scene = s["time_per_view_s"] * s["views"] / max(s["scenes"], 1)
+        outcomes = ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items(), key=lambda kv: -kv[1]))
+        fc = "-" if s.get("force_closure_rate") is None else f"{100 * s['force_closure_rate']:.0f}%"
+        lines.append(f"| {s.get('graspit_steps', '?')} | {per_scene:.0f} | {rate(s, 'success_rate')} | "
+                     f"{rate(s, 'completion_rate')} | {s['attempts']} | {fc} | {outcomes} | {run_id(s)} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("table", choices=["protocols", "friction", "budget"])
+    p.add_argument("files", nargs="+", help="flows.evaluate JSON files; NAME=FILE labels a file's rows")
+    args = p.parse_args(argv)
+    rows = []
+    for f in args.files:
+        name, _, path = f.rpartition("=") if "=" in f else ("", "", f)
+        for s in summaries([path]):
+            if name:
+                s["label"] = name
+            rows.append(s)
+    if args.table == "budget":  # our protocol as built; the steps from the label (STEPS=FILE) or the JSON's config
+        rows = [s for s in rows if s.get("mode", "approach") == "approach" and s.get("friction") in (None, 1.0)]
+        for s in rows:
+            given = s.get("label", "")
+            s["graspit_steps"] = int(given) if given.isdigit() else s.get("evaluate", {}).get("graspit_steps")
+        print(budget_table(rows))
+    else:
+        print((protocols_table if args.table == "protocols" else friction_table)(rows))
+
+
+if __name__ == "__main__":
+    main()
