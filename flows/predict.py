@@ -79,10 +79,11 @@ def _view(text: str) -> tuple[str, int]:
     return split, int(index)
 
 
-def grasp_rows(grasps, type_names: list[str], free: np.ndarray) -> list[dict]:
-    """One JSON row per grasp, best first."""
+def grasp_rows(grasps, type_names: list[str], free: np.ndarray, cloud: np.ndarray) -> list[dict]:
+    """One JSON row per grasp, best first (``point``: the cloud point it was predicted at)."""
     return [{"rank": k + 1, "score": float(grasps.scores[k]), "type": int(grasps.types[k]),
-             "type_name": type_names[int(grasps.types[k])], "position": grasps.positions[k].tolist(),
+             "type_name": type_names[int(grasps.types[k])], "point": cloud[int(grasps.point_indices[k])].tolist(),
+             "position": grasps.positions[k].tolist(),
              "quaternion_wxyz": grasps.quaternions[k].tolist(), "joints": grasps.joints[k].tolist(),
              "pregrasp_free": bool(free[k]) if k < len(free) else None} for k in range(len(grasps))]
 
@@ -123,7 +124,7 @@ def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: 
     result = {"depth": str(depth), "intrinsics": intrinsics, "camera_pose": str(camera_pose),
               "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "grasps_total": k,
               "frame": "table (camera_pose's target frame), m, quaternions w x y z", "triples": str(npz),
-              "picture": str(picture), "grasps": grasp_rows(grasps, hand.type_names, free)}
+              "picture": str(picture), "grasps": grasp_rows(grasps, hand.type_names, free, cloud)}
     (out / "grasps.json").write_text(json.dumps(result, indent=1) + "\n")
     return result
 

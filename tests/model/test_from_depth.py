@@ -154,3 +154,20 @@ def test_cli_refuses_bad_input_in_one_line(camera, repo_root, tmp_path):
     assert r.returncode == 1
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "--depth-scale 0.001" in lines[0], r.stderr
+
+
+def test_the_shipped_example_view_gives_grasps_on_its_objects(repo_root, tmp_path):
+    """The repo's example depth camera files (a test view of the default data) through the
+    shipped model: grasps are predicted at points on the objects, above the table top, with
+    the hand above the table."""
+    from flows.predict import predict_depth
+
+    ex = repo_root / "examples" / "depth-camera"
+    cfg = load_config(None, ["train.device=cpu"])
+    out = predict_depth(cfg, ex / "depth.png", (ex / "intrinsics.txt").read_text().strip(), ex / "camera_pose.json",
+                        tmp_path, top=10)
+    best = out["grasps"][:10]
+    assert out["points"] == cfg.scenes.points_per_view and len(best) == 10
+    assert all(g["point"][2] > 0.005 for g in best), [g["point"] for g in best]  # on objects, not the table
+    assert all(g["position"][2] > 0.0 for g in best)
+    assert all(g["pregrasp_free"] is not None for g in best)
