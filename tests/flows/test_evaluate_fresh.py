@@ -10,6 +10,7 @@ import pytest
 pytestmark = pytest.mark.usefixtures("prefect_api")
 
 
+@pytest.mark.slow  # a library, a scene and an evaluation from nothing: ~1 min
 def test_evaluate_on_new_scenes_builds_the_library_it_needs(repo_root, tmp_path):
     """An empty data directory: the config's object library is built first (and said so), then
     the new scenes of its test objects, then the method runs on them."""
