@@ -49,7 +49,7 @@ def label(s: dict) -> str:
 def protocols_table(rows: list[dict]) -> str:
     """One row per method, one column pair per protocol at its own friction."""
     methods = list(dict.fromkeys(label(s) for s in rows))
-    head = "| method | " + " | ".join(f"{m}: SR | CR" for m in MODES) + " | attempts | runs |"
+    head = "| method | " + " | ".join(f"{m} SR | {m} CR" for m in MODES) + " | attempts | runs |"
     lines = [head, "| --- " * (2 + 2 * len(MODES) + 1) + "|"]
     for m in methods:
         cells, ids, attempts = [], [], ""

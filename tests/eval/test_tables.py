@@ -1,0 +1,34 @@
+"""Results tables from evaluate JSON: each protocol's row at its own friction, run ids, the budget order."""
+
+import json
+
+from hgc.eval import tables
+
+
+def _summary(mode, friction, sr, run, steps=None):
+    return {"method": "hgc", "mode": mode, "friction": friction, "success_rate": sr, "completion_rate": sr / 2,
+            "success_rate_ci95": [sr - 0.05, sr + 0.05], "completion_rate_ci95": [sr / 2 - 0.05, sr / 2 + 0.05],
+            "attempts": 100, "views": 4, "scenes": 1, "time_per_view_s": 10.0, "outcomes": {"lifted": 1},
+            "force_closure_rate": 0.5, "mlflow_run_id": run, "evaluate": {"graspit_steps": steps}}
+
+
+def test_protocols_take_each_protocols_own_friction(tmp_path):
+    rows = [_summary("approach", 0.3, 0.1, "a03"), _summary("approach", None, 0.4, "a10"),
+            _summary("placed", None, 0.2, "p10"), _summary("dexgraspbench", 1.0, 0.3, "d10"),
+            _summary("dexgraspbench", 0.6, 0.05, "d06")]
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps({**rows[0], "protocols": rows}))
+    table = tables.protocols_table([{**s, "label": "HGC"} for s in tables.summaries([f])])
+    line = table.splitlines()[2]
+    assert line.startswith("| HGC | 40.0% [35.0, 45.0] |")  # approach as built, not at 0.3
+    assert "5.0% [0.0, 10.0]" in line and "30.0%" not in line  # dexgraspbench at its own 0.6
+    assert "`a10`, `p10`, `d06`" in line
+    sweep = tables.friction_table(tables.summaries([f]))
+    assert "| hgc | approach | 10.0 / 5.0% | - | 40.0 / 20.0% |" in sweep  # as built counts as 1.0; none at 0.6
+
+
+def test_budget_rows_sorted_by_steps():
+    rows = [{**_summary("approach", None, 0.2, "b450"), "graspit_steps": 450},
+            {**_summary("approach", None, 0.1, "b55"), "graspit_steps": 55}]
+    lines = tables.budget_table(rows).splitlines()[2:]
+    assert lines[0].startswith("| 55 | 40 |") and lines[1].startswith("| 450 |")  # 10 s x 4 views / 1 scene
