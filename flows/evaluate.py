@@ -262,13 +262,14 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
     outs = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed, export, pictures_dir,
                          protocols)
     storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
+    settings = cfg.to_dict()["evaluate"]  # what it ran with (the planner's budget, ...)
     for n, out in enumerate(outs):
         out["scene_root"] = scene_root
-        out["evaluate"] = cfg.to_dict()["evaluate"]  # the settings it ran with (the planner's budget, ...)
+        out["evaluate"] = settings
         params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"],
                   "views": out["views"], "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "",
                   "mode": out["mode"], "friction": out["friction"] if out["friction"] is not None else "as built",
-                  "evaluate": cfg.to_dict()["evaluate"]}
+                  "evaluate": settings}
         files = [] if n else ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])]
         out["mlflow_run_id"] = _track(tracking_uri, method, params, out, files)
     first = dict(outs[0])

@@ -32,7 +32,6 @@ the function directly: no Prefect server is needed to predict.
 
 from __future__ import annotations
 
-import json
 import tempfile
 from pathlib import Path
 
@@ -96,6 +95,7 @@ def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: 
     Args: intrinsics: "fx,fy,cx,cy" (px). camera_pose: a JSON file (``hgc.io.camera_input``).
         top: grasps checked, printed and drawn (all are written). centre: (2,) m, the crop's centre.
     """
+    from flows.evaluate import write_results
     from hgc.eval.export import grasp_triples
     from hgc.eval.pictures import cloud_grasps_figure
     from hgc.grasps.cloud_check import pregrasp_free
@@ -125,7 +125,7 @@ def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: 
               "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "grasps_total": k,
               "frame": "table (camera_pose's target frame), m, quaternions w x y z", "triples": str(npz),
               "picture": str(picture), "grasps": grasp_rows(grasps, hand.type_names, free, cloud)}
-    (out / "grasps.json").write_text(json.dumps(result, indent=1) + "\n")
+    write_results(result, out / "grasps.json")
     return result
 
 

@@ -61,7 +61,7 @@ def ensure_server(port: int, log=print) -> tuple[str, bool]:
     if healthy(url):
         log(f"Prefect server: using the one running at {url}")
         return url, False
-    log(f"Prefect server: starting one at {url} (stop it with `prefect server stop`)")
+    log(f"Prefect server: starting one at {url} (it stops when flows.serve stops)")
     r = subprocess.run([sys.executable, "-m", "prefect", "server", "start", "--host", "127.0.0.1", "--port",
                         str(port), "--background"], capture_output=True, text=True)
     deadline = time.time() + SERVER_START_TIMEOUT_S

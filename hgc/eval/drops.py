@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from hgc.geometry import rotation_angle
 from hgc.sim.execution import WORLD_BODY, body_pose
 from hgc.sim.hand_state import HandIndex
 
@@ -118,5 +119,5 @@ class LiftTrace:
             return
         turn = self._start[:3, :3].T @ rel[:3, :3]
         self.slip_mm = max(self.slip_mm, 1000.0 * float(np.linalg.norm(rel[:3, 3] - self._start[:3, 3])))
-        self.turn_deg = max(self.turn_deg, float(np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1)))))
+        self.turn_deg = max(self.turn_deg, float(np.degrees(rotation_angle(turn))))
 

@@ -123,8 +123,6 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
     """
     if mode not in MODES:
         raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)} (evaluate.mode)")
-    if friction is not None and not friction > 0:
-        raise ValueError(f"friction {friction}: must be > 0 (evaluate.friction)")
     attempts: list[Attempt] = []
     propose_s, pairs, scenes = [], 0, set()
     world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)

@@ -16,14 +16,16 @@ import argparse
 import json
 from pathlib import Path
 
+from hgc.sim.dexgraspbench import FRICTION as DEXGRASPBENCH_FRICTION
+
 # The friction each protocol is defined at: ours and the paper's as built (hand and objects
 # 1.0), DexGraspBench's 0.6 (hgc.sim.dexgraspbench.FRICTION). None = as built.
-OWN_FRICTION = {"approach": (None, 1.0), "placed": (None, 1.0), "dexgraspbench": (None, 0.6)}
+OWN_FRICTION = {"approach": (None, 1.0), "placed": (None, 1.0), "dexgraspbench": (None, DEXGRASPBENCH_FRICTION[0])}
 MODES = ("approach", "placed", "dexgraspbench")
 
 
 def summaries(paths) -> list[dict]:
-    """Every (method, mode, friction) summary in the files, with ``steps`` (the planner's SA steps) when given."""
+    """Every (mode, friction) summary in the files, each with the ``file`` it came from."""
     out = []
     for p in paths:
         data = json.loads(Path(p).read_text())

@@ -7,6 +7,7 @@ from hgc.geometry.transforms import (
     quat_multiply,
     quat_to_matrix,
     random_rotation,
+    rotation_angle,
     transform_points,
 )
 
@@ -17,5 +18,6 @@ __all__ = [
     "quat_multiply",
     "quat_to_matrix",
     "random_rotation",
+    "rotation_angle",
     "transform_points",
 ]

@@ -132,6 +132,13 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
     return quat_to_matrix(q / np.linalg.norm(q))
 
 
+def rotation_angle(R: np.ndarray) -> np.ndarray:
+    """Rotation angles (rad, in [0, pi]) of rotation matrices ``R`` (..., 3, 3):
+    ``arccos((tr R - 1) / 2)``, clipped against rounding."""
+    R = np.asarray(R, dtype=float)
+    return np.arccos(np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0))
+
+
 def make_pose(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """4x4 poses from rotations and translations.
 

@@ -138,15 +138,12 @@ def render_views(records: list, ids: list[str], settled: SettledScene, cfg: Conf
 def _render_views(records, ids, settled, cfg, rng, scene_id, labels=None, num_views=None) -> tuple[list, float]:
     """:func:`render_views` and the seconds spent in the renderer itself."""
     sc = cfg.scenes
-    model = mujoco.MjModel.from_xml_string(scene_mjcf(records, settled.poses, sc.table_half_extent))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
+    model, data, intr = _camera_scene(records, settled.poses, sc)
     # Geom -> scene object index (-1: the table or anything else).
     body_to_object = np.full(model.nbody, -1, dtype=np.int16)
     for i in range(len(records)):
         body_to_object[model.body(f"obj{i}").id] = i
     geom_to_object = body_to_object[model.geom_bodyid]
-    intr = Intrinsics.from_fovy(sc.width, sc.height, sc.fovy)
     n_views = sc.num_views if num_views is None else num_views
     cameras = sample_camera_poses(rng, n_views, sc.camera_distance, sc.camera_elevation, target=settled.target)
     objects = [(oid, settled.poses[i]) for i, oid in enumerate(ids)]
@@ -179,15 +176,21 @@ def _render_views(records, ids, settled, cfg, rng, scene_id, labels=None, num_vi
     return views, render_s
 
 
+def _camera_scene(records: list, poses: np.ndarray,
+                  sc: ScenesConfig) -> tuple[mujoco.MjModel, mujoco.MjData, Intrinsics]:
+    """(model, data at rest, intrinsics) of the objects at ``poses`` on the table, as the views' camera sees it."""
+    model = mujoco.MjModel.from_xml_string(scene_mjcf(records, np.asarray(poses), sc.table_half_extent))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return model, data, Intrinsics.from_fovy(sc.width, sc.height, sc.fovy)
+
+
 def scene_depth(records: list, poses: np.ndarray, camera_pose: np.ndarray,
                 sc: ScenesConfig) -> tuple[np.ndarray, Intrinsics]:
     """The depth image of objects ``records`` at ``poses`` (m, 4, 4) on the table, seen from
     ``camera_pose`` (4, 4) camera -> table with the views' camera (``scenes.width`` / ``height`` /
     ``fovy``), without noise: (H, W) float m (0 = nothing seen) and the intrinsics."""
-    model = mujoco.MjModel.from_xml_string(scene_mjcf(records, np.asarray(poses), sc.table_half_extent))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    intr = Intrinsics.from_fovy(sc.width, sc.height, sc.fovy)
+    model, data, intr = _camera_scene(records, poses, sc)
     with DepthRenderer(model, intr, backend=sc.renderer, geom_groups=SEEN_GROUPS) as renderer:
         depth, _ = renderer.render(data, camera_pose)
     return np.asarray(depth, dtype=np.float64), intr

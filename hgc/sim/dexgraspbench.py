@@ -43,6 +43,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from hgc.geometry import rotation_angle
 from hgc.sim.execution import APPROACH_DISTANCE, body_pose, pregrasp_pose, squeeze_joints
 from hgc.sim.hand_state import unstable
 
@@ -117,8 +118,7 @@ def _drive(m: mujoco.MjModel, d: mujoco.MjData, idx, pos0: np.ndarray, pos1: np.
 
 def pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     """(m, rad) between two (4, 4) poses: distance of origins, angle of the relative rotation."""
-    rel = a[:3, :3].T @ b[:3, :3]
-    return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), float(np.arccos(np.clip((np.trace(rel) - 1) / 2, -1, 1)))
+    return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), float(rotation_angle(a[:3, :3].T @ b[:3, :3]))
 
 
 def _held(a: np.ndarray, b: np.ndarray) -> bool:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hgc.geometry import make_pose
+from hgc.geometry import make_pose, rotation_angle
 from hgc.hand import Hand
 from hgc.sim.hand_state import HandIndex, unstable
 
@@ -138,10 +138,11 @@ def squeeze_joints(hand: Hand, types: np.ndarray, joints: np.ndarray) -> np.ndar
     return hand.couple(np.clip(hand.couple(np.asarray(joints, dtype=float)) + HOLD_SQUEEZE * closing, lo, hi))
 
 
-def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(15,) actuator targets HOLD_SQUEEZE beyond ``joints`` (20,) along the type's closing direction."""
+def squeeze_targets(hand: Hand, grasp_type, joints: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                    amount: float = HOLD_SQUEEZE) -> np.ndarray:
+    """(15,) actuator targets ``amount`` rad beyond ``joints`` (20,) along the type's closing direction."""
     direction = hand.actuator_targets(closing_direction(grasp_type))
-    return np.clip(hand.actuator_targets(joints) + HOLD_SQUEEZE * direction, lo, hi)
+    return np.clip(hand.actuator_targets(joints) + amount * direction, lo, hi)
 
 
 class GraspExecutor:
@@ -238,7 +239,7 @@ class GraspExecutor:
         now, palm = body_pose(d, target), body_pose(d, idx.palm_body)
         rel = np.linalg.inv(now) @ palm
         moved = np.linalg.inv(before) @ now
-        turn = float(np.arccos(np.clip((np.trace(moved[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)))
+        turn = float(rotation_angle(moved[:3, :3]))
         contacts = idx.contacts_with(m, d, target)
         return Stall("closed" if contacts else "no_contact", closed, rel, travelled, steps, contacts,
                      shift=float(np.linalg.norm(moved[:3, 3])), turn=turn, palm_world=palm)

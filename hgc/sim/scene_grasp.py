@@ -24,7 +24,7 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.sim.drop import scene_mjcf
-from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, closing_direction, squeeze_targets
+from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
 from hgc.sim.hand_state import unstable
 
 LIFT_HEIGHT = 0.25  # m the wrist rises
@@ -93,7 +93,7 @@ class SceneGraspWorld:
         mujoco.mj_copyData(d, self.model, self._start)
 
     def scratch(self) -> mujoco.MjData:
-        """A spare MjData of this model, made once (for tests that branch off a state: the force test)."""
+        """A spare MjData of this model, made once (for trials that branch off a state: the force test)."""
         if self._scratch is None:
             self._scratch = mujoco.MjData(self.model)
         return self._scratch
@@ -130,8 +130,7 @@ class SceneGraspWorld:
         if on_stall is not None:
             on_stall(d, int(body))
         if paper_squeeze:
-            past = hand.actuator_targets(gt.final + PAPER_SQUEEZE * closing_direction(gt))
-            d.ctrl[idx.ctrl_index] = np.clip(past, idx.ctrl_lo, idx.ctrl_hi)
+            d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, gt.final, idx.ctrl_lo, idx.ctrl_hi, PAPER_SQUEEZE)
         else:
             d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
         t = d.mocap_pos[0].copy()

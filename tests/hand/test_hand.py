@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hgc.geometry import axis_angle_to_matrix, make_pose, matrix_to_quat, quat_to_matrix
+from hgc.geometry import axis_angle_to_matrix, make_pose, matrix_to_quat, quat_to_matrix, rotation_angle
 from hgc.hand import load_hand
 from hgc.hand.kinematics import link_poses_reference
 
@@ -141,6 +141,13 @@ def test_quaternion_roundtrip():
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q *= np.sign(q[:, :1])
     np.testing.assert_allclose(matrix_to_quat(quat_to_matrix(q)), q, atol=1e-10)
+
+
+def test_rotation_angle_recovers_the_axis_angle():
+    rng = np.random.default_rng(4)
+    axes, angles = rng.normal(size=(200, 3)), rng.uniform(0.0, np.pi, 200)
+    np.testing.assert_allclose(rotation_angle(axis_angle_to_matrix(axes, angles)), angles, atol=1e-6)
+    assert rotation_angle(np.eye(3)) == 0.0
 
 
 def test_bad_presets_are_rejected_with_the_file_named(tmp_path):
