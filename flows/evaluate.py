@@ -117,7 +117,12 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
 
         predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
                                                    max_candidates=ev.max_candidates)
-        return methods.hgc_method_from_config(predictor, hand, ev)
+        scorer = None
+        if ev.ranker == "evaluator":
+            from hgc.model.evaluator_scorer import EvaluatorScorer
+
+            scorer = EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None, device=cfg.train.device)
+        return methods.hgc_method_from_config(predictor, hand, cfg, scorer)
     if method == "graspit":
         from hgc.eval.graspit import graspit_method
 
@@ -348,6 +353,10 @@ def main(args: StageArgs) -> None:
     checkpoint = x.checkpoint
     if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
         checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
+    ranker_ckpt = cfg.evaluate.evaluator_checkpoint
+    if ranker_ckpt.startswith(("models:/", "runs:/")):  # evaluate.evaluator_checkpoint: the same conventions
+        local = download_model(ranker_ckpt, tempfile.mkdtemp(prefix="hgc-evaluator-"), args.tracking_uri)
+        cfg = cfg.replace(evaluate=cfg.evaluate.replace(evaluator_checkpoint=str(local)))
     if x.clearing:
         seed = cfg.run.seed if x.seed is None else x.seed
         out = clearing_flow(cfg, args.data_url, x.method, checkpoint, seed, args.tracking_uri)

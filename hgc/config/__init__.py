@@ -15,6 +15,7 @@ One module per section (``hgc/config/<section>.py``), the whole and its loading 
 
 from hgc.config.base import ConfigError
 from hgc.config.evaluate import EvaluateConfig
+from hgc.config.evaluator import EvaluatorConfig
 from hgc.config.grasps import GraspsConfig
 from hgc.config.loading import Config, apply_override, config_from_dict, load_config, section_name
 from hgc.config.model import ModelConfig
@@ -38,6 +39,7 @@ __all__ = [
     "ModelConfig",
     "TrainConfig",
     "EvaluateConfig",
+    "EvaluatorConfig",
     "Config",
     "load_config",
     "config_from_dict",

@@ -58,6 +58,19 @@ class EvaluateConfig(_Section):
     # False: HGC-Net's predicted joints are ignored and the hand closes toward the type's
     # final preset (Table I's variant without the joint head, applied at evaluation time).
     joint_head: bool = True
+    # Where the candidates come from (issue 24): "hgc" (HGC-Net's decoded grasps), "sampler"
+    # (hgc.grasps.cloud_sampler: the label stage's candidates made from the cloud alone, closing
+    # toward the final preset) or "both" (the two pooled).
+    candidates: Literal["hgc", "sampler", "both"] = "hgc"
+    # What orders the candidates of an object before the checks and the top per_object:
+    # "score" (HGC-Net's graspable probability; the sampler's are all equal) or "evaluator"
+    # (the grasp evaluator's P(lift), hgc.model.grasp_evaluator).
+    ranker: Literal["score", "evaluator"] = "score"
+    evaluator_checkpoint: str = ""  # the evaluator's checkpoint: a path or models:/NAME/VERSION ("" = the shipped one)
+    # With ranker evaluator: the candidates of every object (and source) the evaluator scores,
+    # the first ones in the source's own order (HGC-Net's score; the sampler's random order).
+    rank_per_object: int = 48
+    sampler_per_object: int = 96  # candidates the cloud sampler draws per seen object
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360
     # chains takes ~90 ms on one core here: 200 steps ~18 s per scene of 8 objects, ~450 the
@@ -83,6 +96,8 @@ class EvaluateConfig(_Section):
         _require(self.max_candidates >= 1, "evaluate.max_candidates", "must be >= 1")
         _require(self.graspit_proposals >= 1, "evaluate.graspit_proposals", "must be >= 1")
         _require(self.clearing_scenes >= 1, "evaluate.clearing_scenes", "must be >= 1")
+        _require(self.rank_per_object >= 1, "evaluate.rank_per_object", "must be >= 1")
+        _require(self.sampler_per_object >= 1, "evaluate.sampler_per_object", "must be >= 1")
         _require(self.pictures >= 0, "evaluate.pictures", "must be >= 0")
         _require(len(self.clearing_counts) >= 1 and min(self.clearing_counts) >= 1, "evaluate.clearing_counts",
                  "must list object counts >= 1")

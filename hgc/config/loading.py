@@ -11,6 +11,7 @@ from pydantic import Field, ValidationError
 
 from hgc.config.base import SECTION_KEYS, ConfigError, _config_error, _Frozen, _require
 from hgc.config.evaluate import EvaluateConfig
+from hgc.config.evaluator import EvaluatorConfig
 from hgc.config.grasps import GraspsConfig
 from hgc.config.model import ModelConfig
 from hgc.config.objects import ObjectsConfig
@@ -30,6 +31,7 @@ class Config(_Frozen):
     model: ModelConfig = Field(default_factory=ModelConfig)
     train: TrainConfig = Field(default_factory=TrainConfig)
     evaluate: EvaluateConfig = Field(default_factory=EvaluateConfig)
+    evaluator: EvaluatorConfig = Field(default_factory=EvaluatorConfig)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain YAML/JSON values (tuples as lists): what checkpoints and MLflow store."""

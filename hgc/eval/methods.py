@@ -11,12 +11,15 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from hgc.eval.protocol import pick_per_object
+from hgc.eval.ranking import rank_by_evaluator
 from hgc.grasps.cloud_check import pregrasp_free, sweep_free
+from hgc.grasps.cloud_sampler import sample_cloud_grasps
 from hgc.grasps.encoding import GraspCodec, rotation_from_angles
 from hgc.grasps.grasp_set import GraspSet
 from hgc.grasps.nms import pose_nms
 from hgc.grasps.perturbation import perturb_grasps
 from hgc.hand import Hand
+from hgc.rng import make_rng
 
 RANDOM_DEPTH = 0.03  # m, closing point beyond the chosen point (the labels' median)
 RANDOM_PER_OBJECT = 8  # random proposals drawn per visible object
@@ -51,8 +54,9 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
 
 def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True,
                per_object: int = 2, sweep: bool = False, sweep_clearance: float = 0.0, depth_offset: float = 0.0,
-               type_weights=None):
-    """HGC-Net on the view's cloud (``GraspPredictor.predict``).
+               type_weights=None, sampler=None, use_network: bool = True, scorer=None, rank_per_object: int = 48):
+    """HGC-Net on the view's cloud (``GraspPredictor.predict``), optionally pooled with other
+    candidates and re-ranked by the grasp evaluator.
 
     Args:
         hand: given, grasps whose open hand at the pre-grasp pose holds cloud points are
@@ -69,10 +73,15 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
             the grasps sorted by score, and the re-ranking sort is stable).
         joint_head: False = the network's joints are ignored and the hand closes toward the
             type's final preset (what a model without a joint head decodes to).
+        sampler: view -> GraspSet, more candidates (:func:`cloud_sampler`; ``evaluate.candidates``
+            sampler / both); use_network: False = the sampler's candidates alone.
+        scorer: an ``EvaluatorScorer``: the first ``rank_per_object`` candidates of every object
+            and source are re-ranked by its P(lift) (``hgc.eval.ranking``, ``evaluate.ranker``);
+            None = the sources' own scores, pooled.
     """
-    final = predictor.codec.joint_final
+    final = predictor.codec.joint_final if predictor is not None else None
 
-    def propose(view) -> GraspSet:
+    def network(view) -> GraspSet:
         grasps = predictor.predict(view.points)
         if not joint_head:
             grasps = dataclasses.replace(grasps, joints=final[grasps.types].copy())
@@ -82,6 +91,18 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
             scores = grasps.scores * np.asarray(type_weights, dtype=float)[grasps.types]
             order = np.argsort(-scores, kind="stable")
             grasps = dataclasses.replace(grasps.select(order), scores=scores[order])
+        return grasps
+
+    def propose(view) -> GraspSet:
+        sources = ([network(view)] if use_network else []) + ([sampler(view)] if sampler is not None else [])
+        if scorer is not None:
+            grasps = rank_by_evaluator(scorer, sources, view.points.astype(float), view.object_index,
+                                       rank_per_object)
+        elif len(sources) == 1:
+            grasps = sources[0]
+        else:
+            pooled = GraspSet.concat(sources)
+            grasps = pooled.select(np.argsort(-pooled.scores, kind="stable"))
         if hand is None:
             return grasps
         return checked_per_object(hand, grasps, view.points.astype(float), view.object_index, per_object, clearance,
@@ -89,11 +110,33 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
     return propose
 
 
-def hgc_method_from_config(predictor, hand: Hand, ev):
-    """:func:`hgc_method` with the selection settings of an ``evaluate`` config section
-    (what ``flows.evaluate`` and training's MuJoCo validation both send)."""
+def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None):
+    """:func:`hgc_method` with the selection settings of a config's ``evaluate`` section
+    (what ``flows.evaluate`` and training's MuJoCo validation both send): its candidate
+    source (the sampler in the ``grasps`` section's depths and types and ``scenes.max_approach_tilt``,
+    drawn from ``run.seed``) and ranker (``scorer``: the loaded evaluator, needed when
+    ``evaluate.ranker`` is evaluator)."""
+    ev = cfg.evaluate
+    if ev.ranker == "evaluator" and scorer is None:
+        raise ValueError("evaluate.ranker=evaluator needs the grasp evaluator: pass its scorer "
+                         "(flows.evaluate loads evaluate.evaluator_checkpoint)")
+    sampler = None
+    if ev.candidates in ("sampler", "both"):
+        sampler = cloud_sampler(hand, ev.sampler_per_object, cfg.grasps.depths, cfg.grasps.types,
+                                cfg.scenes.max_approach_tilt, cfg.run.seed)
     return hgc_method(predictor, hand if ev.pregrasp_check else None, ev.pregrasp_clearance, ev.joint_head,
-                      ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights)
+                      ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights,
+                      sampler=sampler, use_network=ev.candidates != "sampler",
+                      scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object)
+
+
+def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):
+    """view -> the cloud sampler's candidates (``hgc.grasps.cloud_sampler``), drawn from
+    ``make_rng(seed, "cloud-sampler", view_id)``: the same view always gets the same ones."""
+    def propose(view) -> GraspSet:
+        return sample_cloud_grasps(hand, view.points, view.object_index, view.camera_pose[:3, 3], per_object,
+                                   depths, types, max_tilt_deg, make_rng(seed, "cloud-sampler", view.view_id))
+    return propose
 
 
 def oracle_method():

@@ -108,12 +108,19 @@ def make_candidates(hand: Hand, points: np.ndarray, normals: np.ndarray, depths,
     pid, di, ai, ci = np.meshgrid(np.arange(P), np.asarray(depths, float), np.asarray(angles, float),
                                   np.asarray(types, int), indexing="ij")
     pid, di, ai, ci = (x.reshape(-1) for x in (pid, di, ai, ci))
-    approach = -normals[pid]
-    R = palm_rotations(approach, ai)
-    target = points[pid] + approach * di[:, None]  # where the type's closing point goes
-    position = target - np.einsum("kij,kj->ki", R, closing_points(hand)[ci])
+    position, R = candidate_poses(hand, points[pid], normals[pid], di, ai, ci)
     return GraspCandidates(point_id=pid, point=points[pid], normal=normals[pid], depth=di, angle=ai,
                            type=ci, position=position, quaternion=matrix_to_quat(R))
+
+
+def candidate_poses(hand: Hand, points: np.ndarray, normals: np.ndarray, depth: np.ndarray, angle: np.ndarray,
+                    types: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 1 row by row: palm positions (K, 3) m and rotations (K, 3, 3) for K (point (K, 3),
+    outward normal (K, 3), depth (K,) m, in-plane angle (K,) rad, type (K,) int), one frame throughout."""
+    approach = -np.asarray(normals, dtype=float)
+    R = palm_rotations(approach, np.asarray(angle, dtype=float))
+    target = np.asarray(points, dtype=float) + approach * np.asarray(depth, dtype=float)[:, None]  # closing point
+    return target - np.einsum("kij,kj->ki", R, closing_points(hand)[np.asarray(types, dtype=int)]), R
 
 
 def sample_candidates(hand: Hand, mesh, num_points: int, depths, num_angles: int, types,

@@ -32,6 +32,14 @@ class GraspSet(RowRecords):
         return make_pose(quat_to_matrix(self.quaternions), self.positions)
 
     @classmethod
+    def concat(cls, sets: list[GraspSet]) -> GraspSet:
+        """The rows of ``sets`` one after another (an empty set for an empty list)."""
+        sets = [s for s in sets if len(s)]
+        if not sets:
+            return cls.empty()
+        return cls(*(np.concatenate([getattr(s, f) for s in sets]) for f in cls.__dataclass_fields__))
+
+    @classmethod
     def empty(cls) -> GraspSet:
         return cls(np.zeros((0, 3)), np.zeros((0, 4)), np.zeros((0, 20)), np.zeros(0, dtype=np.int64),
                    np.zeros(0), np.zeros(0, dtype=np.int64))

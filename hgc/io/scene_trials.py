@@ -33,6 +33,11 @@ SCENE_TRIAL_SCHEMA = pa.schema([
     pa.field("position", pa.list_(pa.float64(), 3)),  # m, palm at the stall, object frame
     pa.field("quaternion", pa.list_(pa.float64(), 4)),  # [w, x, y, z], palm at the stall, object frame
     pa.field("joints", pa.list_(pa.float32(), NUM_JOINTS)),  # rad, at the stall
+    # the pose the execution was sent to (palm, object frame at rest, before the approach began):
+    # what a proposer would output; a collision's stall pose is not recorded. Null in tables
+    # written before the columns existed.
+    pa.field("aim_position", pa.list_(pa.float64(), 3)),
+    pa.field("aim_quaternion", pa.list_(pa.float64(), 4)),
     pa.field("success", pa.bool_()),  # lifted > 0.2 m
     pa.field("outcome", pa.string()),  # lifted / dropped / no_contact / collision / unstable
     pa.field("lift", pa.float32()),  # m the object rose

@@ -40,8 +40,11 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, codec: GraspCodec,
     return _save_atomic(payload, Path(path))
 
 
-def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
-    """Read a checkpoint; errors name the file and what to do.
+def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu", fmt: str = FORMAT,
+                    shipped: Path = SHIPPED_CHECKPOINT, trainer: str = "flows.train") -> dict:
+    """Read a checkpoint of format ``fmt`` (HGC-Net's by default); errors name the file and what to do.
+
+    Args: shipped: the repo's own checkpoint of that format; trainer: the flow module that writes one.
 
     Raises:
         FileNotFoundError: no file at ``path`` (or a folder there).
@@ -49,11 +52,11 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
         ValueError: a truncated, corrupt or foreign file.
     """
     path = Path(path)
-    if path == SHIPPED_CHECKPOINT:
-        hint = "no model is shipped in this checkout; train one with `python -m flows.train` and pass its path"
+    if path == shipped:
+        hint = f"no model is shipped in this checkout; train one with `python -m {trainer}` and pass its path"
     else:
-        hint = ("train one with `python -m flows.train` (written to <data-dir>/models/hgc-net.pt, or --out), "
-                "or omit the path (no --checkpoint) for the shipped model")
+        hint = (f"train one with `python -m {trainer}` (written under <data-dir>/models/, or --out), "
+                "or omit the path for the shipped model")
     if path.is_dir():
         raise FileNotFoundError(f"{path}: is a folder, not a checkpoint file; {hint}")
     if not path.is_file():
@@ -64,9 +67,9 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
         ckpt = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unreadable file is reported the same way
         raise ValueError(f"{path}: not a readable torch checkpoint (truncated or corrupt); copy it again or "
-                         f"train one with `python -m flows.train` ({type(e).__name__}: {e})") from e
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
-        raise ValueError(f"{path}: not an HGC-Net checkpoint of format {FORMAT!r} "
+                         f"train one with `python -m {trainer}` ({type(e).__name__}: {e})") from e
+    if not isinstance(ckpt, dict) or ckpt.get("format") != fmt:
+        raise ValueError(f"{path}: not a checkpoint of format {fmt!r} "
                          f"(found {ckpt.get('format') if isinstance(ckpt, dict) else type(ckpt).__name__!r})")
     return ckpt
 

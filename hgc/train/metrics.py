@@ -94,3 +94,63 @@ def pose_errors(R_pred: np.ndarray, R_true: np.ndarray, depth_pred: np.ndarray, 
     if joints_pred is not None:
         out["joint_mae_rad"] = float(np.abs(joints_pred - joints_true).mean())
     return out
+
+
+def roc_auc(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Area under the ROC curve: the chance a random positive scores above a random negative
+    (ties count half), from the rank sum (Mann-Whitney U). Args: scores (K,), labels (K,) bool.
+    Returns NaN without both classes."""
+    from scipy.stats import rankdata
+
+    scores, labels = np.asarray(scores, float), np.asarray(labels, bool)
+    n_pos, n_neg = int(labels.sum()), int((~labels).sum())
+    if n_pos == 0 or n_neg == 0:
+        return float("nan")
+    ranks = rankdata(scores)  # average ranks for ties
+    return float((ranks[labels].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
+def roc_auc_reference(scores, labels) -> float:
+    """Slow :func:`roc_auc`: every (positive, negative) pair compared."""
+    scores, labels = np.asarray(scores, float), np.asarray(labels, bool)
+    pos, neg = scores[labels], scores[~labels]
+    if len(pos) == 0 or len(neg) == 0:
+        return float("nan")
+    wins = (pos[:, None] > neg[None, :]).sum() + 0.5 * (pos[:, None] == neg[None, :]).sum()
+    return float(wins / (len(pos) * len(neg)))
+
+
+CALIBRATION_BINS = 10  # equal-width probability bins of the reliability table
+
+
+def calibration(probs: np.ndarray, labels: np.ndarray, bins: int = CALIBRATION_BINS) -> dict:
+    """Reliability of predicted probabilities.
+
+    Args: probs: (K,) in [0, 1]. labels: (K,) bool.
+    Returns: ``ece`` (expected calibration error: the count-weighted mean |mean prob - rate| over
+        equal-width bins), ``brier`` (mean squared error), and per bin ``count``, ``mean_prob``,
+        ``rate`` (lists of ``bins``; NaN in empty bins).
+    """
+    probs, labels = np.asarray(probs, float), np.asarray(labels, bool)
+    which = np.clip((probs * bins).astype(int), 0, bins - 1)
+    count = np.bincount(which, minlength=bins)
+    with np.errstate(invalid="ignore"):
+        mean_prob = np.bincount(which, probs, minlength=bins) / count
+        rate = np.bincount(which, labels.astype(float), minlength=bins) / count
+    filled = count > 0
+    ece = float(np.sum(count[filled] * np.abs(mean_prob[filled] - rate[filled])) / max(len(probs), 1))
+    return {"ece": ece, "brier": float(np.mean((probs - labels) ** 2)) if len(probs) else float("nan"),
+            "count": count.tolist(), "mean_prob": mean_prob.tolist(), "rate": rate.tolist()}
+
+
+def top_k_precision(scores: np.ndarray, labels: np.ndarray, groups: np.ndarray, k: int = 2) -> float:
+    """Share of positives among the ``k`` best-scored rows of every group (e.g. a (view, object)
+    pair): what a selection of the top k per object would lift. Args: (K,) each. NaN if empty."""
+    scores, labels, groups = np.asarray(scores, float), np.asarray(labels, bool), np.asarray(groups)
+    if len(scores) == 0:
+        return float("nan")
+    order = np.lexsort((-scores, groups))  # by group, best first within each
+    g = groups[order]
+    first = np.r_[0, np.flatnonzero(g[1:] != g[:-1]) + 1]
+    rank = np.arange(len(g)) - np.repeat(first, np.diff(np.r_[first, len(g)]))
+    return float(labels[order][rank < k].mean())

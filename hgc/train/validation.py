@@ -71,6 +71,8 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
     from hgc.model.predictor import GraspPredictor
     from hgc.objects import ObjectLibrary
 
+    # the network's own selection: its candidates, its score (a grasp evaluator would judge them too)
+    cfg = cfg.replace(evaluate=cfg.evaluate.replace(candidates="hgc", ranker="score"))
     ev = cfg.evaluate
     was_training = model.training
     hand = load_hand(cfg.hand.name)
@@ -78,7 +80,7 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
         predictor = GraspPredictor(model, codec, cfg.model.replace(min_score=ev.min_score,
                                                                    max_candidates=ev.max_candidates), str(device))
         result = evaluate_views(store, list(indices), hand, ObjectLibrary(store.root),
-                                hgc_method_from_config(predictor, hand, ev), cfg.scenes.table_half_extent,
+                                hgc_method_from_config(predictor, hand, cfg), cfg.scenes.table_half_extent,
                                 per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
     finally:
         model.train(was_training)

@@ -62,3 +62,40 @@ def test_pose_errors_by_elevation_band_split_where_the_labels_lie():
     assert e["rotation_error_deg/el_15_30"] < 1e-4 and e["rotation_error_deg/el_60_90"] < 1e-4
     assert np.isclose(e["positives_share/el_00_15"], 2 / 6) and np.isclose(e["positives_share/el_60_90"], 2 / 6)
     assert np.isclose(e["rotation_error_deg"], np.degrees(0.2) * 2 / 6)
+
+
+def test_roc_auc_matches_pairwise_reference_with_ties():
+    from hgc.train.metrics import roc_auc, roc_auc_reference
+
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        s = np.round(rng.uniform(size=300), 1)
+        y = rng.uniform(size=300) < 0.3
+        assert np.isclose(roc_auc(s, y), roc_auc_reference(s, y))
+    y = np.r_[np.ones(5, bool), np.zeros(5, bool)]
+    assert roc_auc(np.r_[np.ones(5), np.zeros(5)], y) == 1.0 and roc_auc(np.r_[np.zeros(5), np.ones(5)], y) == 0.0
+    assert np.isnan(roc_auc(np.ones(4), np.ones(4, bool)))
+
+
+def test_calibration_of_calibrated_and_overconfident_probabilities():
+    from hgc.train.metrics import calibration
+
+    rng = np.random.default_rng(4)
+    p = rng.uniform(size=50000)
+    y = rng.uniform(size=50000) < p  # outcomes drawn at the stated probability
+    good = calibration(p, y)
+    assert good["ece"] < 0.01 and sum(good["count"]) == 50000
+    bad = calibration(np.full(50000, 0.9), rng.uniform(size=50000) < 0.3)  # says 90%, lifts 30%
+    assert abs(bad["ece"] - 0.6) < 0.02 and abs(bad["brier"] - (0.3 * 0.01 + 0.7 * 0.81)) < 0.01
+    assert np.isnan(bad["rate"][0]) and bad["count"][9] == 50000
+
+
+def test_top_k_precision_takes_the_best_k_of_each_group():
+    from hgc.train.metrics import top_k_precision
+
+    scores = np.array([0.9, 0.8, 0.1, 0.7, 0.6, 0.5, 0.95])
+    labels = np.array([True, False, True, False, False, True, True])
+    groups = np.array(["a", "a", "a", "b", "b", "b", "c"])
+    # a: 0.9 (T), 0.8 (F); b: 0.7 (F), 0.6 (F); c: 0.95 (T) -> 2 of 5
+    assert np.isclose(top_k_precision(scores, labels, groups, 2), 2 / 5)
+    assert np.isclose(top_k_precision(scores, labels, groups, 1), 2 / 3)

@@ -1,0 +1,42 @@
+"""The evaluator section: the grasp evaluator and its training (``hgc.model.grasp_evaluator``)."""
+
+from __future__ import annotations
+
+from typing import Self
+
+from pydantic import model_validator
+
+from hgc.config.base import _require, _Section
+
+
+class EvaluatorConfig(_Section):
+    """P(lift | cloud around a grasp, type), trained on every in-scene execution (``flows.train_evaluator``)."""
+
+    num_points: int = 256  # cloud points per grasp's crop (hgc.grasps.local_cloud)
+    width: int = 256  # the per-point MLP's widest layer
+    epochs: int = 12
+    batch_size: int = 256  # grasps per step
+    lr: float = 0.001  # Adam
+    weight_decay: float = 0.0001
+    dropout: float = 0.2
+    jitter: float = 0.001  # m, std of Gaussian jitter on the crop's points (augmentation; 0 = none)
+    # A (view, execution) pair is a sample only when the view shows at least this many points of
+    # the grasp's target: a robot proposes no grasp on an object it does not see.
+    min_target_points: int = 20
+    val_scenes: int = 4  # train-split scenes held out (the same last scenes as train.val_scenes takes)
+    threads: int = 2  # torch CPU threads
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        _require(self.num_points >= 16, "evaluator.num_points", "must be >= 16")
+        _require(self.width >= 16, "evaluator.width", "must be >= 16")
+        _require(self.epochs >= 1, "evaluator.epochs", "must be >= 1")
+        _require(self.batch_size >= 2, "evaluator.batch_size", "must be >= 2 (batch norm)")
+        _require(self.lr > 0, "evaluator.lr", "must be > 0")
+        _require(self.weight_decay >= 0, "evaluator.weight_decay", "must be >= 0")
+        _require(0.0 <= self.dropout < 1.0, "evaluator.dropout", "must be in [0, 1)")
+        _require(self.jitter >= 0, "evaluator.jitter", "must be >= 0")
+        _require(self.min_target_points >= 1, "evaluator.min_target_points", "must be >= 1")
+        _require(self.val_scenes >= 0, "evaluator.val_scenes", "must be >= 0")
+        _require(self.threads >= 1, "evaluator.threads", "must be >= 1")
+        return self

@@ -1,0 +1,104 @@
+"""Training samples of the grasp evaluator: every in-scene execution, seen from every view.
+
+The scenes stage executes ~80 grasps per object in each scene and keeps every outcome in
+the scene's trial table (``hgc.io.scene_trials``), with the pose each execution was sent to
+(``aim_position`` / ``aim_quaternion``, object frame at rest). One execution and one view of
+its scene make one sample: the view's cloud cropped around the sent pose in the palm frame
+(``hgc.grasps.local_cloud``), the type, and the outcome (lifted = 1, anything else = 0). A
+scene's four views give four samples of one execution, each as that camera saw it. Views
+that show fewer than ``evaluator.min_target_points`` points of the target are skipped.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from hgc.geometry import make_pose, quat_to_matrix
+from hgc.grasps.local_cloud import grasp_crops, grasp_globals
+from hgc.hand.grasp_types import NUM_TYPES
+from hgc.records import RowRecords
+
+
+@dataclass(frozen=True)
+class ExecutionSamples(RowRecords):
+    """S (view, execution) samples.
+
+    crops: (S, M, POINT_CHANNELS) float32 (``grasp_crops``). globals_: (S, NUM_TYPES + 3)
+    float32 (``grasp_globals``). lifted: (S,) bool. type: (S,) int. outcome: (S,) str.
+    scene: (S,) str scene id. group: (S,) str "<view id>/<object index>", the (view, object)
+    pair (top-k precision is per pair).
+    """
+
+    crops: np.ndarray
+    globals_: np.ndarray
+    lifted: np.ndarray
+    type: np.ndarray
+    outcome: np.ndarray
+    scene: np.ndarray
+    group: np.ndarray
+
+
+def trial_columns(table) -> dict[str, np.ndarray]:
+    """The columns of a scene-trial table the samples need, as numpy (aim poses (K, 4, 4) object frame).
+
+    Raises: ValueError when the table has no sent poses (written before ``aim_position``
+        existed): re-run ``python -m flows.scenes`` on an empty ``scenes/`` folder.
+    """
+    aim_p = table["aim_position"].to_pylist()
+    keep = np.array([p is not None for p in aim_p], dtype=bool)
+    if not keep.any():
+        raise ValueError("the scene trials hold no sent poses (aim_position): they were written before the "
+                         "column existed; remove <data-dir>/scenes and run `python -m flows.scenes` again")
+    rows = np.flatnonzero(keep)
+    pos = np.asarray([aim_p[i] for i in rows], dtype=float)
+    quat = np.asarray([table["aim_quaternion"][int(i)].as_py() for i in rows], dtype=float)
+    col = {name: np.asarray(table[name].to_numpy(zero_copy_only=False))[rows]
+           for name in ("scene_id", "object_index", "type", "success", "outcome")}
+    col["aim"] = make_pose(quat_to_matrix(quat), pos)
+    return col
+
+
+def view_samples(view, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
+                 rng: np.random.Generator) -> ExecutionSamples | None:
+    """The samples of one view: its scene's executions, cropped from its cloud (None: none seen)."""
+    rows = np.flatnonzero(trials["scene_id"] == view.scene_id)
+    if len(rows) == 0:
+        return None
+    obj = trials["object_index"][rows].astype(int)
+    seen = np.bincount(np.asarray(view.object_index)[np.asarray(view.object_index) >= 0].astype(int),
+                       minlength=len(view.objects))
+    rows, obj = rows[seen[obj] >= min_target_points], obj[seen[obj] >= min_target_points]
+    if len(rows) == 0:
+        return None
+    poses = np.stack([p for _, p in view.objects])[obj] @ trials["aim"][rows]  # palm -> world, as sent
+    points = np.asarray(view.points, dtype=float)
+    crops = grasp_crops(points, view.object_index, poses, obj, num_points, rng, tree=cKDTree(points))
+    types = trials["type"][rows].astype(int)
+    return ExecutionSamples(crops=crops, globals_=grasp_globals(poses, types, NUM_TYPES),
+                            lifted=trials["success"][rows].astype(bool), type=types,
+                            outcome=trials["outcome"][rows].astype(str),
+                            scene=np.full(len(rows), view.scene_id),
+                            group=np.array([f"{view.view_id}/{o}" for o in obj]))
+
+
+def build_samples(store, indices, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
+                  seed: int, progress: bool = False) -> ExecutionSamples:
+    """The samples of the views ``indices`` of ``store`` (a ``SceneStore``), crops drawn from ``seed``."""
+    parts, t0 = [], time.perf_counter()
+    for n, i in enumerate(indices):
+        view = store.view(int(i))
+        s = view_samples(view, trials, num_points, min_target_points, np.random.default_rng((seed, int(i))))
+        if s is not None:
+            parts.append(s)
+        if progress and (n + 1) % 20 == 0:
+            print(f"evaluator samples: {n + 1}/{len(indices)} views, {sum(len(p) for p in parts)} samples, "
+                  f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    if not parts:
+        raise ValueError("no evaluator samples: no execution of these views' scenes targets an object they show")
+    return ExecutionSamples(*(np.concatenate([getattr(p, f) for p in parts])
+                              for f in ExecutionSamples.__dataclass_fields__))

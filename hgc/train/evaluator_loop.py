@@ -1,0 +1,108 @@
+"""Training the grasp evaluator on execution samples (``hgc.train.evaluator_data``).
+
+Binary cross-entropy on lifted / not lifted, Adam, the checkpoint with the lowest
+validation log loss kept (validation = held-out train scenes, whole). Metrics per epoch
+through ``log(metrics, epoch)``: train loss; validation loss, AUC, ECE, Brier, positive
+rate and the precision of the top 2 per (view, object) pair.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from hgc.config import EvaluatorConfig
+from hgc.grasps.local_cloud import COORD_SCALE
+from hgc.model.evaluator_scorer import evaluator_from_config, save_evaluator
+from hgc.model.grasp_evaluator import GraspEvaluator
+from hgc.train.evaluator_data import ExecutionSamples
+from hgc.train.metrics import calibration, roc_auc, top_k_precision
+
+EVAL_BATCH = 1024  # samples per forward pass in validation
+
+
+@dataclass(frozen=True)
+class EvaluatorResult:
+    checkpoint: Path
+    best_epoch: int
+    best_metrics: dict[str, float]
+    seconds: float
+
+
+@torch.inference_mode()
+def predict_samples(model: GraspEvaluator, samples: ExecutionSamples) -> np.ndarray:
+    """(S,) P(lift) of every sample (the model left in eval mode)."""
+    model.eval()
+    out = []
+    for s in range(0, len(samples), EVAL_BATCH):
+        c = torch.from_numpy(samples.crops[s:s + EVAL_BATCH].astype(np.float32))
+        g = torch.from_numpy(samples.globals_[s:s + EVAL_BATCH].astype(np.float32))
+        out.append(torch.sigmoid(model(c, g)).double().numpy())
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def sample_metrics(probs: np.ndarray, samples: ExecutionSamples, prefix: str) -> dict[str, float]:
+    """Log loss, AUC, ECE, Brier, positive rate and top-2 precision per (view, object) pair."""
+    y = samples.lifted
+    p = np.clip(probs, 1e-6, 1 - 1e-6)
+    cal = calibration(probs, y)
+    return {f"{prefix}/loss": float(-np.mean(y * np.log(p) + (~y) * np.log(1 - p))),
+            f"{prefix}/auc": roc_auc(probs, y), f"{prefix}/ece": cal["ece"], f"{prefix}/brier": cal["brier"],
+            f"{prefix}/positive_rate": float(y.mean()),
+            f"{prefix}/top2_precision": top_k_precision(probs, y, samples.group, 2),
+            f"{prefix}/any_rate": top_k_precision(y.astype(float), y, samples.group, 2)}
+
+
+def train_evaluator(cfg: EvaluatorConfig, train: ExecutionSamples, val: ExecutionSamples | None, out: str | Path,
+                    seed: int, log: Callable[[dict[str, float], int], object] | None = None,
+                    progress: bool = False) -> EvaluatorResult:
+    """Train, keep the best checkpoint at ``out`` (by validation loss; the last without validation)."""
+    torch.manual_seed(seed)
+    torch.set_num_threads(cfg.threads)
+    model = evaluator_from_config(cfg)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs)
+    rng = np.random.default_rng((seed, 11))
+    best, best_epoch, best_metrics, t0 = np.inf, 0, {}, time.perf_counter()
+    n = len(train) - len(train) % cfg.batch_size if len(train) >= cfg.batch_size else len(train)
+    if n < 2:
+        raise ValueError(f"{len(train)} training samples: too few for evaluator.batch_size={cfg.batch_size}")
+    for epoch in range(1, cfg.epochs + 1):
+        model.train()
+        order = rng.permutation(len(train))[:n]
+        losses = []
+        for s in range(0, n, cfg.batch_size):
+            idx = np.sort(order[s:s + cfg.batch_size])
+            crops = torch.from_numpy(train.crops[idx].astype(np.float32))
+            if cfg.jitter:
+                noise = torch.randn(crops.shape[0], crops.shape[1], 3) * (cfg.jitter / COORD_SCALE)
+                crops[..., :3] += noise
+            glob = torch.from_numpy(train.globals_[idx].astype(np.float32))
+            y = torch.from_numpy(train.lifted[idx].astype(np.float32))
+            loss = F.binary_cross_entropy_with_logits(model(crops, glob), y)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(loss.item())
+        sched.step()
+        metrics = {"train/loss": float(np.mean(losses)), "lr": opt.param_groups[0]["lr"]}
+        if val is not None and len(val):
+            metrics.update(sample_metrics(predict_samples(model, val), val, "val"))
+        if log:
+            log(metrics, epoch)
+        score = metrics.get("val/loss", -epoch)  # without validation: the last epoch is the best
+        if score < best:
+            best, best_epoch, best_metrics = score, epoch, metrics
+            save_evaluator(out, model, cfg, epoch, metrics=metrics)
+        if progress:
+            shown = " ".join(f"{k} {v:.3f}" for k, v in metrics.items() if k != "lr")
+            print(f"evaluator epoch {epoch}/{cfg.epochs}: {shown} ({time.perf_counter() - t0:.0f} s)",
+                  file=sys.stderr, flush=True)
+    return EvaluatorResult(Path(out), best_epoch, best_metrics, time.perf_counter() - t0)
