@@ -67,6 +67,7 @@ model:
   inplane_reference: transport  # in-plane angle from +y carried to the approach (defined at top-down); elevation = before issue 17
   min_score: 0.1           # scores calibrate to ~10x the positive rate (positive_weight 10)
   max_candidates: 2000
+  top_bins: 1              # in-plane and depth bins decoded per (point, type): k x k poses (1 = argmax, the paper)
   nms_distance: 0.03
   nms_angle: 30.0
 train:
@@ -104,9 +105,31 @@ evaluate:
   type_weights: [1.0, 1.0, 1.0, 1.0, 1.0]  # per-type factors on the scores (a model's own validation-scene lift rates)
   min_score: 0.02          # HGC-Net decoding in the evaluation: candidates on every object for the top 2
   max_candidates: 10000
+  top_bins: 1              # the evaluation's model.top_bins
   joint_head: true         # false: ignore the predicted joints, close toward the final preset (ablation)
+  candidates: hgc          # hgc (HGC-Net's grasps), sampler (cloud-only Eq. 1 candidates), both
+  ranker: score            # score (HGC-Net's graspable probability) or evaluator (the grasp evaluator's P(lift))
+  evaluator_checkpoint: "" # path or models:/NAME/VERSION; "" = the shipped one (the main job: its own)
+  rank_per_object: 48      # candidates per object and source the evaluator scores
+  sampler_per_object: 96   # cloud-sampler candidates per seen object
   graspit_proposals: 360   # per scene (paper: 360)
   graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)
   clearing_scenes: 2       # per (layout, object count)
   clearing_counts: [4, 8, 12]
   pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run
+evaluator:                 # the grasp evaluator: P(lift | cloud around a grasp, type) (python -m flows.train_evaluator)
+  num_points: 256          # cloud points per grasp's hand-frame crop
+  width: 256
+  epochs: 12
+  batch_size: 256
+  lr: 0.001
+  weight_decay: 0.0001
+  dropout: 0.2
+  jitter: 0.001
+  min_target_points: 20    # a view must show this many points of the target for an execution to be a sample
+  val_scenes: 4            # train scenes held out (the last ones, as train.val_scenes)
+  threads: 2
+  rounds: 0                # rounds on its own mistakes: execute the selection on train scenes, add, retrain
+  round_scenes: 12
+  explore_per_object: 1
+  round_validation: true

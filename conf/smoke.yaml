@@ -33,6 +33,10 @@ train:
   val_scenes: 1            # of the 2 train scenes
   batch_size: 2
   num_points: 2000
+evaluator:
+  epochs: 2
+  val_scenes: 1            # of the 2 train scenes
+  width: 64
 evaluate:
   graspit_proposals: 40    # a quick planner run
   clearing_scenes: 1

@@ -2,6 +2,7 @@
 
     hgc run        the main job: objects, grasps, scenes, train, evaluate   (python -m flows.pipeline)
     hgc objects | grasps | scenes | train | evaluate | predict | serve      (python -m flows.<stage>)
+    hgc train-evaluator                                                     (python -m flows.train_evaluator)
     hgc settings [SECTION ...]                                              every setting and its default
 
 ``hgc <command> --help`` lists the command's options and then the settings it reads, each
@@ -26,6 +27,8 @@ COMMANDS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "grasps": ("flows.grasps", ("run", "hand", "grasps"), "simulate single-object grasps in MuJoCo"),
     "scenes": ("flows.scenes", ("run", "hand", "scenes"), "drop cluttered scenes, render depth views, label them"),
     "train": ("flows.train", ("run", "model", "train"), "train HGC-Net (MLflow run)"),
+    "train-evaluator": ("flows.train_evaluator", ("run", "evaluator", "evaluate"),
+                        "train the grasp evaluator on every in-scene execution (MLflow run)"),
     "evaluate": ("flows.evaluate", ("run", "hand", "evaluate"), "evaluate a method in MuJoCo (MLflow run)"),
     "predict": ("flows.predict", ("hand", "scenes", "evaluate"), "grasps from a depth image, intrinsics, camera pose"),
     "serve": ("flows.serve", ("run",), "serve every flow as a Prefect deployment"),

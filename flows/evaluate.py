@@ -116,7 +116,7 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
         from hgc.model import GraspPredictor
 
         predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
-                                                   max_candidates=ev.max_candidates)
+                                                   max_candidates=ev.max_candidates, top_bins=ev.top_bins)
         scorer = None
         if ev.ranker == "evaluator":
             from hgc.model.evaluator_scorer import EvaluatorScorer

@@ -2,10 +2,12 @@
 
     python -m flows.pipeline [--config conf/default.yaml] [--set key=value ...] [--data-dir data]
 
-objects -> grasps -> scenes -> train -> evaluate. Each stage reuses what is finished:
+objects -> grasps -> scenes -> train -> train_evaluator -> evaluate. Each stage reuses what is finished:
 the data stages skip every stored unit, training is skipped when ``<data-dir>/models/
 hgc-net.pt`` holds a finished training of the same settings (and resumes from its last
-checkpoint when one was killed), and the evaluation is skipped when
+checkpoint when one was killed), the grasp evaluator's training when
+``<data-dir>/models/grasp-evaluator.pt`` was trained with the same ``evaluator`` settings,
+and the evaluation is skipped when
 ``<data-dir>/eval/hgc-net.json`` was made from the same checkpoint and settings. Ends
 with one summary table (what each stage did, its wall time and its headline figures),
 printed and saved as a Prefect artifact.
@@ -31,6 +33,8 @@ from flows.runners import stage_runners
 from flows.scenes import scenes_flow
 from flows.serve import with_served
 from flows.train import MODELS_DIR, default_out, train_flow
+from flows.train_evaluator import default_out as evaluator_out
+from flows.train_evaluator import train_evaluator_flow
 from hgc.config import Config, config_from_dict
 from hgc.model.checkpoint import load_checkpoint
 from hgc.objects import ObjectLibrary
@@ -90,8 +94,18 @@ def stored_evaluation(cfg: Config, data_dir: str, checkpoint: Path) -> dict | No
         return None
     out = json.loads(path.read_text())
     made = out.get("made_by", {})
-    same = made.get("checkpoint_sha256") == file_digest(checkpoint) and made.get("config") == made_by(cfg)
+    same = (made.get("checkpoint_sha256") == file_digest(checkpoint) and made.get("config") == made_by(cfg)
+            and made.get("evaluator_sha256") == evaluator_digest(cfg))
     return out if same else None
+
+
+def evaluator_digest(cfg: Config) -> str | None:
+    """The digest of the evaluator an evaluation ranks by (None: it ranks by HGC-Net's score)."""
+    if cfg.evaluate.ranker != "evaluator":
+        return None
+    from hgc.model.evaluator_scorer import SHIPPED_EVALUATOR
+
+    return file_digest(Path(cfg.evaluate.evaluator_checkpoint or SHIPPED_EVALUATOR))
 
 
 def duration(seconds: float) -> str:
@@ -139,6 +153,27 @@ def _train_figures(out: dict) -> str:
     best = out.get("best", {})
     ap = best.get("val/ap/mean")
     return f"{out['epochs']} epochs, best val AP {ap:.3f}" if ap is not None else f"{out['epochs']} epochs"
+
+
+def _evaluator_figures(out: dict) -> str:
+    t = out.get("test", {})
+    auc = t.get("test/auc")
+    return (f"{out['samples'].get('train', 0)} samples, {len(out.get('rounds', [])) - 1} rounds"
+            + (f", test AUC {auc:.3f}, top-2 precision {t.get('test/top2_precision', float('nan')):.3f}"
+               if auc is not None else ""))
+
+
+def evaluator_finished(cfg: Config, path: Path) -> bool:
+    """``path`` holds an evaluator trained with these ``evaluator`` settings, every round done."""
+    if not path.is_file():
+        return False
+    from hgc.model.evaluator_scorer import load_evaluator
+
+    try:
+        _, ev_cfg, ckpt = load_evaluator(path)
+    except (ValueError, OSError):
+        return False
+    return ev_cfg == cfg.evaluator and len(ckpt.get("rounds", [])) == cfg.evaluator.rounds + 1
 
 
 def _eval_figures(out: dict) -> str:
@@ -190,12 +225,23 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
         stage("train", "resumed" if resume else "done", t, _train_figures(trained))
 
     t = time.perf_counter()
+    evaluator = evaluator_out(local)
+    if evaluator_finished(cfg, evaluator):
+        stage("train_evaluator", "reused", t, f"{evaluator} holds a finished training of these settings")
+    else:
+        judged = train_evaluator_flow(cfg, data_dir, str(evaluator), tracking_uri, str(checkpoint))
+        stage("train_evaluator", "done", t, _evaluator_figures(judged))
+    if cfg.evaluate.ranker == "evaluator" and not cfg.evaluate.evaluator_checkpoint:  # the main job's own
+        cfg = cfg.replace(evaluate=cfg.evaluate.replace(evaluator_checkpoint=str(evaluator)))
+
+    t = time.perf_counter()
     evaluation = stored_evaluation(cfg, local, checkpoint)
     if evaluation is None:
         evaluation = evaluate_flow(cfg, data_dir, "hgc", str(checkpoint), None, None, None,
                                    str(results_path(local).with_suffix(".npz")), tracking_uri,
                                    str(results_path(local).parent / "pictures"))
-        evaluation["made_by"] = {"checkpoint_sha256": file_digest(checkpoint), "config": made_by(cfg)}
+        evaluation["made_by"] = {"checkpoint_sha256": file_digest(checkpoint), "config": made_by(cfg),
+                                 "evaluator_sha256": evaluator_digest(cfg)}
         storage.push(location, write_results(evaluation, results_path(local)))
         stage("evaluate", "done", t, _eval_figures(evaluation))
     else:

@@ -113,6 +113,7 @@ def build_deployments(args: StageArgs) -> list:
     from flows.runners import task_runner
     from flows.scenes import scenes_flow
     from flows.train import train_flow
+    from flows.train_evaluator import train_evaluator_flow
     from hgc.io.location import DataLocation
     from hgc.tracking import absolute_tracking_uri
 
@@ -132,6 +133,8 @@ def build_deployments(args: StageArgs) -> list:
         (scenes_flow.with_options(task_runner=task_runner(cfg)), {**stage, "splits": ["train", "test"]},
          "Cluttered scenes, depth views and labels"),
         (train_flow, {**stage, "tracking_uri": uri}, "Train HGC-Net (MLflow run; <data_dir>/models/hgc-net.pt)"),
+        (train_evaluator_flow, {**stage, "tracking_uri": uri},
+         "Train the grasp evaluator on every in-scene execution (MLflow run; <data_dir>/models/grasp-evaluator.pt)"),
         (evaluate_flow, {**stage, "method": "hgc", "tracking_uri": uri},
          "Evaluate a method in MuJoCo on the test scenes (checkpoint: the shipped model unless given)"),
         (clearing_flow, {**stage, "method": "hgc", "seed": cfg.run.seed, "tracking_uri": uri},

@@ -13,6 +13,7 @@ top-2 precision per (view, object) pair, per type.
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 from prefect import flow, task
@@ -24,9 +25,10 @@ from hgc.config import Config
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.io.scene_trials import read_scene_trials
+from hgc.io.objects import OBJECTS_DIR
 from hgc.io.scenes import SCENES_DIR
 from hgc.model.evaluator_scorer import load_evaluator
-from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, plot_curves
+from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model, plot_curves
 from hgc.train.evaluator_data import ExecutionSamples, build_samples, trial_columns
 from hgc.train.evaluator_loop import predict_samples, sample_metrics, train_evaluator
 from hgc.train.loop import split_views
@@ -69,16 +71,85 @@ def per_type_metrics(probs, samples: ExecutionSamples, type_names: list[str], pr
     return out
 
 
-def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str) -> dict:
+def selection_methods(cfg: Config, hand, scorer, checkpoint: str | None):
+    """(select, explore): the evaluation's selection ranked by ``scorer`` (candidates as
+    ``evaluate.candidates``, HGC-Net from ``checkpoint``), and the exploration: the cloud
+    sampler's candidates in random order, after the same checks."""
+    from hgc.eval.methods import hgc_method_from_config
+    from hgc.model import GraspPredictor
+
+    ev = cfg.evaluate
+    predictor = None
+    if ev.candidates != "sampler":
+        predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
+                                                   max_candidates=ev.max_candidates, top_bins=ev.top_bins)
+    select = hgc_method_from_config(predictor, hand, cfg.replace(evaluate=ev.replace(ranker="evaluator")), scorer)
+    explore = hgc_method_from_config(None, hand, cfg.replace(evaluate=ev.replace(ranker="score",
+                                                                                 candidates="sampler")))
+    return select, explore
+
+
+def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[str, float]:
+    """The selection's SR / CR on the held-out train scenes, executed."""
+    from hgc.eval.protocol import evaluate_views, summarize
+
+    ev = cfg.evaluate
+    result = evaluate_views(store, indices, hand, library, select, cfg.scenes.table_half_extent,
+                            per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
+    s = summarize("evaluator", result, hand.type_names)
+    return {"val/sim/success_rate": s["success_rate"], "val/sim/completion_rate": s["completion_rate"],
+            "val/sim/attempts": float(s["attempts"])}
+
+
+def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkpoint: str | None = None) -> dict:
+    from hgc.model.evaluator_scorer import EvaluatorScorer, save_evaluator
+    from hgc.objects import ObjectLibrary
+    from hgc.train.evaluator_data import concat_samples
+    from hgc.train.evaluator_rounds import round_scene_views, run_round
+
     hand = load_hand(cfg.hand.name)
     samples = split_samples(cfg, data_dir, "train")
+    ec = cfg.evaluator
+    rounds: list[dict] = []
     with Tracker.start(tracking_uri, EXPERIMENT, tags={"stage": "train_evaluator"}) as tracker:
         tracker.log_params(cfg.to_dict())
         tracker.log_params({"data.dir": str(data_dir), "data.train_samples": len(samples["train"]),
                             "data.val_samples": len(samples.get("val", ())),
-                            "data.train_positive_rate": float(samples["train"].lifted.mean())})
-        result = train_evaluator(cfg.evaluator, samples["train"], samples.get("val"), out, cfg.run.seed,
-                                 log=lambda m, e: tracker.log_metrics(m, step=e), progress=True)
+                            "data.train_positive_rate": float(samples["train"].lifted.mean()),
+                            "hgc_checkpoint": checkpoint or "shipped"})
+        store = SceneStore(data_dir, "train")
+        train_idx, val_idx = split_views(store, ec.val_scenes)
+        library = ObjectLibrary(data_dir)
+        val_scene_ids = {store.metadata()["scene_id"][i].as_py() for i in val_idx}
+        trial_scenes = trial_columns(read_scene_trials(data_dir, "train"))["scene_id"]
+        executions = int(sum(sc not in val_scene_ids for sc in trial_scenes))  # the scenes stage's, in train scenes
+        result = None
+        for r in range(ec.rounds + 1):
+            if r > 0:  # the current evaluator's selection on training scenes, executed, added
+                scorer = EvaluatorScorer.from_checkpoint(out)
+                select, explore = selection_methods(cfg, hand, scorer, checkpoint)
+                views = round_scene_views(store, train_idx, r, ec.round_scenes)
+                new, figures = run_round(store, views, hand, library, select, explore, cfg, cfg.run.seed + 100 + r)
+                if new is not None:
+                    samples["train"] = concat_samples([samples["train"], new])
+                executions += figures["picked"] + figures["explored"]
+                print(f"evaluator round {r}: {figures['picked_lifted']}/{figures['picked']} picked grasps lifted, "
+                      f"{figures['explored_lifted']}/{figures['explored']} explored; "
+                      f"{len(samples['train'])} training samples", flush=True)
+                tracker.log_metrics({f"round/{k}": float(v) for k, v in figures.items()}, step=r)
+            step0 = r * (ec.epochs + 1)
+            result = train_evaluator(ec, samples["train"], samples.get("val"), out, cfg.run.seed + r,
+                                     log=lambda m, e, s0=step0: tracker.log_metrics(m, step=s0 + e), progress=True)
+            row = {"round": r, "samples": len(samples["train"]), "executions": executions, **result.best_metrics}
+            if ec.rounds and ec.round_validation and val_idx:
+                select, _ = selection_methods(cfg, hand, EvaluatorScorer.from_checkpoint(out), checkpoint)
+                row.update(validation_sr(cfg, store, val_idx, hand, library, select))
+            tracker.log_metrics({f"round/{k}": float(v) for k, v in row.items() if k != "round"}, step=r)
+            rounds.append(row)
+            if ec.rounds:
+                import shutil
+
+                shutil.copyfile(out, Path(out).with_name(f"{Path(out).stem}-round{r}{Path(out).suffix}"))
         model, _, _ = load_evaluator(out)
         test: dict[str, float] = {}
         reliability = {}
@@ -91,33 +162,32 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str) -> dic
             test = {**sample_metrics(probs, ts, "test"), **per_type_metrics(probs, ts, hand.type_names, "test"),
                     "test/samples": float(len(ts))}
             reliability = calibration(probs, ts.lifted)
-            tracker.log_metrics(test, step=result.best_epoch)
+            tracker.log_metrics(test, step=len(rounds))
             tracker.log_dict(reliability, "test_reliability.json")
-        from hgc.model.evaluator_scorer import save_evaluator
-
-        save_evaluator(out, model, cfg.evaluator, result.best_epoch, metrics={**result.best_metrics, **test},
-                       mlflow_run_id=tracker.run_id)
+        tracker.log_dict(rounds, "rounds.json")
+        save_evaluator(out, model, ec, result.best_epoch, metrics={**result.best_metrics, **test},
+                       mlflow_run_id=tracker.run_id, rounds=rounds)
         tracker.log_artifact(out, "checkpoints/best")
         version = tracker.register_model(f"checkpoints/best/{Path(out).name}", MODEL_NAME)
         tracker.log_figure(plot_curves(tracking_uri, tracker.run_id, CURVE_KEYS), "curves.png")
         return {"run_id": tracker.run_id, "model_version": version, "checkpoint": str(out),
                 "best_epoch": result.best_epoch, "best": result.best_metrics, "test": test,
-                "reliability": reliability, "seconds": result.seconds,
+                "reliability": reliability, "seconds": result.seconds, "rounds": rounds,
                 "samples": {k: len(v) for k, v in samples.items()}}
 
 
 @task(task_run_name="train-grasp-evaluator")
-def train_evaluator_task(cfg: Config, data_dir: str, out: str, tracking_uri: str) -> dict:
-    return run_training(cfg, data_dir, out, tracking_uri)
+def train_evaluator_task(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkpoint: str | None) -> dict:
+    return run_training(cfg, data_dir, out, tracking_uri, checkpoint)
 
 
 @flow(name="hgc-train-evaluator")
 def train_evaluator_flow(cfg: Config, data_dir: str = "data", out: str | None = None,
-                         tracking_uri: str = DEFAULT_TRACKING_URI) -> dict:
+                         tracking_uri: str = DEFAULT_TRACKING_URI, checkpoint: str | None = None) -> dict:
     cfg = with_served(cfg)
-    location = storage.pulled(data_dir, SCENES_DIR, MODELS_DIR)
+    location = storage.pulled(data_dir, SCENES_DIR, MODELS_DIR, OBJECTS_DIR)
     out = out or str(default_out(location.local))
-    result = train_evaluator_task(cfg, str(location.local), out, tracking_uri)
+    result = train_evaluator_task(cfg, str(location.local), out, tracking_uri, checkpoint)
     storage.push(location, Path(out).parent)
     return result
 
@@ -131,19 +201,29 @@ def summary(out: dict) -> str:
         f"{'':<8}{'loss':>8}{'AUC':>8}{'ECE':>8}{'top-2':>8}{'lifted':>8}",
         *(f"{name:<8}{m.get(f'{name}/loss', nan):>8.3f}{m.get(f'{name}/auc', nan):>8.3f}"
           f"{m.get(f'{name}/ece', nan):>8.3f}{m.get(f'{name}/top2_precision', nan):>8.3f}"
-          f"{m.get(f'{name}/positive_rate', nan):>8.3f}" for name, m in (("val", b), ("test", t)))])
+          f"{m.get(f'{name}/positive_rate', nan):>8.3f}" for name, m in (("val", b), ("test", t))),
+        *([f"{'round':<6}{'samples':>9}{'executions':>11}{'val AUC':>9}{'val top-2':>10}{'val SR':>8}"]
+          + [f"{r['round']:<6}{r['samples']:>9}{r['executions']:>11}{r.get('val/auc', nan):>9.3f}"
+             f"{r.get('val/top2_precision', nan):>10.3f}{r.get('val/sim/success_rate', nan):>8.3f}"
+             for r in out["rounds"]] if len(out.get("rounds", ())) > 1 else [])])
 
 
 def main(args: StageArgs) -> None:
     storage.pulled(args.data_url, SCENES_DIR, MODELS_DIR)
     out = args.extra.out or str(default_out(args.data_dir))
-    print(summary(train_evaluator_flow(args.config, args.data_url, out, args.tracking_uri)))
+    checkpoint = args.extra.checkpoint
+    if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
+        checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
+    print(summary(train_evaluator_flow(args.config, args.data_url, out, args.tracking_uri, checkpoint)))
 
 
 def build_parser():
     p = make_parser("flows.train_evaluator",
                     "Train the grasp evaluator on every in-scene execution, tracked in MLflow (Prefect flow).")
     p.add_argument("--out", default=None, help="checkpoint path (default: <data-dir>/models/grasp-evaluator.pt)")
+    p.add_argument("--checkpoint", default=None,
+                   help="HGC-Net checkpoint whose candidates the rounds rank (path or models:/NAME/VERSION; "
+                        "default: shipped)")
     return p
 
 

@@ -55,6 +55,7 @@ class EvaluateConfig(_Section):
     # test scenes 3-4: CR 10.9% -> 20.3% at the same SR (0.20 -> 0.21) with 0.02 / 10000.
     min_score: float = 0.02
     max_candidates: int = 10000
+    top_bins: int = 1  # in-plane and depth bins decoded per (point, type): k x k poses (model.top_bins)
     # False: HGC-Net's predicted joints are ignored and the hand closes toward the type's
     # final preset (Table I's variant without the joint head, applied at evaluation time).
     joint_head: bool = True
@@ -94,6 +95,7 @@ class EvaluateConfig(_Section):
         _require(min(self.type_weights) > 0, "evaluate.type_weights", "must all be > 0")
         _require(0.0 <= self.min_score < 1.0, "evaluate.min_score", "must be in [0, 1)")
         _require(self.max_candidates >= 1, "evaluate.max_candidates", "must be >= 1")
+        _require(1 <= self.top_bins <= 4, "evaluate.top_bins", "must be in [1, 4]")
         _require(self.graspit_proposals >= 1, "evaluate.graspit_proposals", "must be >= 1")
         _require(self.clearing_scenes >= 1, "evaluate.clearing_scenes", "must be >= 1")
         _require(self.rank_per_object >= 1, "evaluate.rank_per_object", "must be >= 1")

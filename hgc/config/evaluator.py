@@ -25,6 +25,16 @@ class EvaluatorConfig(_Section):
     min_target_points: int = 20
     val_scenes: int = 4  # train-split scenes held out (the same last scenes as train.val_scenes takes)
     threads: int = 2  # torch CPU threads
+    # Rounds on its own mistakes after the first training (hgc.train.evaluator_rounds): each runs
+    # the selection (evaluate.candidates / per_object, ranked by the current evaluator) on
+    # round_scenes train scenes, executes its picks and explore_per_object random sampler grasps
+    # per object and view, adds the outcomes and trains again. 0 = the scenes stage's executions only.
+    rounds: int = 0
+    round_scenes: int = 12
+    explore_per_object: int = 1
+    # Each round's validation SR: the selection on the held-out train scenes, executed (~1 min
+    # per round at 16 views on 2 cores); False skips it.
+    round_validation: bool = True
 
     @model_validator(mode="after")
     def _check(self) -> Self:
@@ -39,4 +49,7 @@ class EvaluatorConfig(_Section):
         _require(self.min_target_points >= 1, "evaluator.min_target_points", "must be >= 1")
         _require(self.val_scenes >= 0, "evaluator.val_scenes", "must be >= 0")
         _require(self.threads >= 1, "evaluator.threads", "must be >= 1")
+        _require(self.rounds >= 0, "evaluator.rounds", "must be >= 0")
+        _require(self.round_scenes >= 1, "evaluator.round_scenes", "must be >= 1")
+        _require(self.explore_per_object >= 0, "evaluator.explore_per_object", "must be >= 0")
         return self

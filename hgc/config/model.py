@@ -26,6 +26,11 @@ class ModelConfig(_Section):
     # pass 0.5 (top 1% of a test view: 0.14-0.63); grasps are ranked by score anyway.
     min_score: float = 0.1
     max_candidates: int = 2000  # best-scored (point, type) pairs decoded before pose-NMS
+    # Bins decoded per (point, type) for the in-plane angle and for the depth: 1 = the most
+    # likely bin of each (the paper); k = the k x k best pairs, each scored by the graspable
+    # probability times the two bins' probabilities relative to the best ones (issue 24: more
+    # candidates for a ranker; pose-NMS then merges the near ones).
+    top_bins: int = 1
     nms_distance: float = 0.03  # m, pose-NMS position radius (paper)
     nms_angle: float = 30.0  # deg, pose-NMS orientation radius (paper)
 
@@ -35,6 +40,7 @@ class ModelConfig(_Section):
         _require(self.head_width >= 8, "model.head_width", "must be >= 8")
         _require(0.0 <= self.min_score < 1.0, "model.min_score", "must be in [0, 1)")
         _require(self.max_candidates >= 1, "model.max_candidates", "must be >= 1")
+        _require(1 <= self.top_bins <= 4, "model.top_bins", "must be in [1, 4]")
         _require(self.nms_distance >= 0, "model.nms_distance", "must be >= 0")
         _require(0 <= self.nms_angle <= 180, "model.nms_angle", "must be in [0, 180] degrees")
         return self

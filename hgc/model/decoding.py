@@ -16,30 +16,41 @@ def graspable_scores(outputs: dict[str, torch.Tensor]) -> torch.Tensor:
     return torch.softmax(outputs["graspable"], dim=-1)[..., 1]
 
 
-def _bin_and_residual(outputs: dict[str, torch.Tensor], name: str) -> tuple[np.ndarray, np.ndarray]:
-    """Most likely bin (P,) and its residual (P,) of the rows in ``outputs[name_bin]`` (P, count)."""
-    b = outputs[f"{name}_bin"].argmax(dim=-1)
+def _bin_and_residual(outputs: dict[str, torch.Tensor], name: str, rank: int = 0):
+    """The ``rank``-th most likely bin (P,), its residual (P,) and its probability relative to
+    the most likely bin's (P,), of the rows in ``outputs[name_bin]`` (P, count)."""
+    logits = outputs[f"{name}_bin"]
+    top = logits.topk(rank + 1, dim=-1)
+    b = top.indices[..., rank]
     r = outputs[f"{name}_res"].gather(-1, b[..., None])[..., 0]
-    return b.cpu().numpy(), r.float().cpu().numpy()
+    rel = torch.exp(top.values[..., rank] - top.values[..., 0])  # softmax ratio: p(bin) / p(best bin)
+    return b.cpu().numpy(), r.float().cpu().numpy(), rel.double().cpu().numpy()
 
 
-def decode_rows(rows: dict[str, torch.Tensor], codec: GraspCodec):
+def decode_rows(rows: dict[str, torch.Tensor], codec: GraspCodec, inplane_rank: int = 0, depth_rank: int = 0):
     """Decode P output rows (each field (P, width), one (point, type) per row).
 
-    Returns: rotation (P, 3, 3), depth (P,) m, joints_normalized (P, 20) or None.
+    Args: inplane_rank / depth_rank: which bin of the in-plane angle / the depth (0 = the most likely).
+    Returns: rotation (P, 3, 3), depth (P,) m, joints_normalized (P, 20) or None, and the
+        decoded bins' probability relative to the most likely ones (P,).
     """
+    rel = np.ones(len(next(iter(rows.values()))))
     if "quaternion" in rows:
         R = quaternion_to_matrix(rows["quaternion"].double()).cpu().numpy()
     else:
-        decoded = [_bin_and_residual(rows, spec.name) for spec in BINS[:3]]
-        R = codec.decode_rotation_bins(np.stack([b for b, _ in decoded], 1), np.stack([r for _, r in decoded], 1))
-    depth = DEPTH.decode(*_bin_and_residual(rows, "depth"))
+        ranks = {"inplane": inplane_rank}
+        decoded = [_bin_and_residual(rows, spec.name, ranks.get(spec.name, 0)) for spec in BINS[:3]]
+        R = codec.decode_rotation_bins(np.stack([b for b, _, _ in decoded], 1),
+                                       np.stack([r for _, r, _ in decoded], 1))
+        rel = rel * decoded[2][2]
+    b, r, rel_depth = _bin_and_residual(rows, "depth", depth_rank)
+    depth = DEPTH.decode(b, r)
     joints = rows["joints"].double().cpu().numpy() if "joints" in rows else None
-    return R, depth, joints
+    return R, depth, joints, rel * rel_depth
 
 
 def decode_grasps(outputs: dict[str, torch.Tensor], points: np.ndarray, codec: GraspCodec, min_score: float,
-                  max_candidates: int, nms_distance: float, nms_angle: float) -> GraspSet:
+                  max_candidates: int, nms_distance: float, nms_angle: float, top_bins: int = 1) -> GraspSet:
     """The grasps of one cloud, best first, after pose-NMS.
 
     Args:
@@ -48,6 +59,7 @@ def decode_grasps(outputs: dict[str, torch.Tensor], points: np.ndarray, codec: G
         min_score: probability a (point, type) needs to be decoded; max_candidates: at most
             this many best-scored pairs are decoded and passed to NMS.
         nms_distance: m; nms_angle: rad.
+        top_bins: in-plane and depth bins decoded per pair (``model.top_bins``; 1 = the most likely).
     """
     scores = graspable_scores(outputs)  # (N, 5)
     flat = scores.reshape(-1)
@@ -57,10 +69,17 @@ def decode_grasps(outputs: dict[str, torch.Tensor], points: np.ndarray, codec: G
     top = torch.topk(flat, k).indices
     n, c = top // scores.shape[1], top % scores.shape[1]
     rows = {name: v[n, c] for name, v in outputs.items()}
-    R, depth, joints = decode_rows(rows, codec)
     n_np, c_np = n.cpu().numpy(), c.cpu().numpy()
-    positions, quats, joints = codec.decode(np.asarray(points, float)[n_np], c_np, R, depth, joints)
     s = flat[top].float().cpu().numpy().astype(float)
-    keep = pose_nms(positions, quats, s, c_np, nms_distance, nms_angle)
-    return GraspSet(positions[keep], quats[keep], joints[keep], c_np[keep].astype(np.int64), s[keep],
-                    n_np[keep].astype(np.int64))
+    parts = []
+    inplane_ranks = range(top_bins) if "quaternion" not in rows else range(1)
+    for ri in inplane_ranks:
+        for rd in range(top_bins):
+            R, depth, joints, rel = decode_rows(rows, codec, ri, rd)
+            positions, quats, joints = codec.decode(np.asarray(points, float)[n_np], c_np, R, depth, joints)
+            parts.append((positions, quats, joints, s * rel))
+    positions, quats, joints, s = (np.concatenate(x) for x in zip(*parts, strict=True))
+    c_all, n_all = np.tile(c_np, len(parts)), np.tile(n_np, len(parts))
+    keep = pose_nms(positions, quats, s, c_all, nms_distance, nms_angle)
+    return GraspSet(positions[keep], quats[keep], joints[keep], c_all[keep].astype(np.int64), s[keep],
+                    n_all[keep].astype(np.int64))

@@ -49,7 +49,7 @@ def resolve_device(name: str = "auto") -> torch.device:
     return torch.device(name)
 
 
-DECODING_KEYS = ("min_score", "max_candidates", "nms_distance", "nms_angle")  # ModelConfig fields of prediction only
+DECODING_KEYS = ("min_score", "max_candidates", "nms_distance", "nms_angle", "top_bins")  # ModelConfig fields of prediction only
 
 
 class GraspPredictor:
@@ -66,7 +66,7 @@ class GraspPredictor:
 
         Args:
             decoding: replaces the checkpoint's ``model.min_score`` / ``max_candidates`` /
-                ``nms_distance`` / ``nms_angle`` (what prediction keeps; the network is the same).
+                ``nms_distance`` / ``nms_angle`` / ``top_bins`` (what prediction keeps; the network is the same).
         Raises: FileNotFoundError naming the path (train one with ``python -m flows.train``).
         """
         ckpt = load_checkpoint(SHIPPED_CHECKPOINT if path is None else path)
@@ -88,4 +88,4 @@ class GraspPredictor:
         x = torch.from_numpy(arr).to(self.device)[None]
         outputs = {k: v[0] for k, v in self.model(x).items()}
         return decode_grasps(outputs, arr, self.codec, self.cfg.min_score, self.cfg.max_candidates,
-                             self.cfg.nms_distance, np.deg2rad(self.cfg.nms_angle))
+                             self.cfg.nms_distance, np.deg2rad(self.cfg.nms_angle), self.cfg.top_bins)

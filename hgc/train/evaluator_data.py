@@ -63,6 +63,26 @@ def trial_columns(table) -> dict[str, np.ndarray]:
     return col
 
 
+def grasp_samples(view, poses: np.ndarray, targets: np.ndarray, types: np.ndarray, lifted: np.ndarray,
+                  outcome: np.ndarray, num_points: int, rng: np.random.Generator) -> ExecutionSamples:
+    """Samples of K grasps executed in ``view``'s scene, seen from ``view``.
+
+    Args: poses: (K, 4, 4) palm -> world as sent. targets, types: (K,) int. lifted: (K,) bool.
+        outcome: (K,) str.
+    """
+    points = np.asarray(view.points, dtype=float)
+    crops = grasp_crops(points, view.object_index, poses, targets, num_points, rng, tree=cKDTree(points))
+    return ExecutionSamples(crops=crops, globals_=grasp_globals(poses, types, NUM_TYPES),
+                            lifted=np.asarray(lifted, dtype=bool), type=np.asarray(types, dtype=int),
+                            outcome=np.asarray(outcome).astype(str), scene=np.full(len(poses), view.scene_id),
+                            group=np.array([f"{view.view_id}/{o}" for o in targets]))
+
+
+def concat_samples(parts: list[ExecutionSamples]) -> ExecutionSamples:
+    return ExecutionSamples(*(np.concatenate([getattr(p, f) for p in parts])
+                              for f in ExecutionSamples.__dataclass_fields__))
+
+
 def view_samples(view, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
                  rng: np.random.Generator) -> ExecutionSamples | None:
     """The samples of one view: its scene's executions, cropped from its cloud (None: none seen)."""
@@ -76,14 +96,8 @@ def view_samples(view, trials: dict[str, np.ndarray], num_points: int, min_targe
     if len(rows) == 0:
         return None
     poses = np.stack([p for _, p in view.objects])[obj] @ trials["aim"][rows]  # palm -> world, as sent
-    points = np.asarray(view.points, dtype=float)
-    crops = grasp_crops(points, view.object_index, poses, obj, num_points, rng, tree=cKDTree(points))
-    types = trials["type"][rows].astype(int)
-    return ExecutionSamples(crops=crops, globals_=grasp_globals(poses, types, NUM_TYPES),
-                            lifted=trials["success"][rows].astype(bool), type=types,
-                            outcome=trials["outcome"][rows].astype(str),
-                            scene=np.full(len(rows), view.scene_id),
-                            group=np.array([f"{view.view_id}/{o}" for o in obj]))
+    return grasp_samples(view, poses, obj, trials["type"][rows].astype(int), trials["success"][rows],
+                         trials["outcome"][rows], num_points, rng)
 
 
 def build_samples(store, indices, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
@@ -100,5 +114,4 @@ def build_samples(store, indices, trials: dict[str, np.ndarray], num_points: int
                   f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     if not parts:
         raise ValueError("no evaluator samples: no execution of these views' scenes targets an object they show")
-    return ExecutionSamples(*(np.concatenate([getattr(p, f) for p in parts])
-                              for f in ExecutionSamples.__dataclass_fields__))
+    return concat_samples(parts)

@@ -36,7 +36,7 @@ def validate(model: torch.nn.Module, dataset: ViewDataset, codec: GraspCodec, ty
         n, c = batch["point"], batch["type"]
         if len(n) == 0:
             continue
-        R, depth, joints = decode_rows({k: v[0][n, c] for k, v in out.items()}, codec)
+        R, depth, joints, _ = decode_rows({k: v[0][n, c] for k, v in out.items()}, codec)
         bins, res = batch["bins"].cpu().numpy(), batch["residuals"].double().cpu().numpy()
         c_np = c.cpu().numpy()
         Rp.append(R)
@@ -78,7 +78,8 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
     hand = load_hand(cfg.hand.name)
     try:
         predictor = GraspPredictor(model, codec, cfg.model.replace(min_score=ev.min_score,
-                                                                   max_candidates=ev.max_candidates), str(device))
+                                                                   max_candidates=ev.max_candidates,
+                                                                   top_bins=ev.top_bins), str(device))
         result = evaluate_views(store, list(indices), hand, ObjectLibrary(store.root),
                                 hgc_method_from_config(predictor, hand, cfg), cfg.scenes.table_half_extent,
                                 per_object=ev.per_object, mode=ev.mode, friction=ev.friction)

@@ -137,6 +137,43 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
     assert np.percentile(gap, 95) < 4 * noise + 0.002, np.percentile(gap, 95)
 
 
+def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
+    """The main job trained the grasp evaluator (MLflow run, registered model); `hgc
+    train-evaluator` with one round on its own mistakes adds the executions it ran and keeps
+    a curve by round; `flows.evaluate` ranks HGC-Net's and the sampler's candidates by it."""
+    import json
+
+    from mlflow.tracking import MlflowClient
+
+    from hgc.model.evaluator_scorer import load_evaluator
+
+    root, uri = smoke_job
+    client = MlflowClient(tracking_uri=uri)
+    runs = client.search_runs([client.get_experiment_by_name("hgc-evaluator").experiment_id])
+    assert runs and all(r.info.status == "FINISHED" for r in runs)
+    assert "val/auc" in runs[-1].data.metrics and (root / "models" / "grasp-evaluator.pt").is_file()
+    hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
+    out = tmp_path / "ev.pt"
+    r = subprocess.run([hgc, "train-evaluator", "--config", "conf/smoke.yaml", "--data-dir", str(root),
+                        "--tracking-uri", uri, "--out", str(out), "--set", "evaluator.rounds=1",
+                        "--set", "evaluate.candidates=both"], cwd=repo_root, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    _, _, ckpt = load_evaluator(out)
+    first, second = ckpt["rounds"]
+    assert second["executions"] > first["executions"] and second["samples"] > first["samples"]
+    assert 0.0 <= second["val/sim/success_rate"] <= 1.0 and (tmp_path / "ev-round0.pt").is_file()
+    assert "round" in r.stdout and "val SR" in r.stdout
+    res = tmp_path / "ranked.json"
+    r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--data-dir",
+                        str(root), "--tracking-uri", uri, "--out", str(res), "--set", "evaluate.ranker=evaluator",
+                        "--set", "evaluate.candidates=both", "--set", f"evaluate.evaluator_checkpoint={out}",
+                        *FEW], cwd=repo_root, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    ranked = json.loads(res.read_text())
+    assert ranked["attempts"] > 0 and ranked["evaluate"]["ranker"] == "evaluator"
+
+
 def check_training_run(uri: str) -> None:
     """The train stage left one MLflow run with params, per-epoch metrics, both checkpoints
     as artifacts, curves, and the best checkpoint registered as model hgc-net."""

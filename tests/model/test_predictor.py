@@ -49,6 +49,23 @@ def test_decoding_hand_made_outputs(codec):
     assert np.allclose(g.positions, p) and np.allclose(g.quaternions, q) and np.allclose(g.joints, j)
 
 
+def test_top_bins_decode_the_runner_up_in_plane_angle_and_depth(codec):
+    """top_bins 2: the best and second-best in-plane and depth bins, scored by their probability
+    relative to the best; the argmax pose is the first and keeps its score."""
+    layout = HeadLayout()
+    out = one_hot_outputs(4, layout)
+    out["graspable"][1, 0] = torch.tensor([0.0, 3.0])
+    out["inplane_bin"][1, 0, 2], out["inplane_bin"][1, 0, 8] = 3.0, 2.0  # 180 deg apart: NMS keeps both
+    out["depth_bin"][1, 0, 1], out["depth_bin"][1, 0, 6] = 3.0, 1.0  # 5 cm apart
+    points = np.zeros((4, 3))
+    one = decode_grasps(out, points, codec, 0.5, 100, 0.03, np.deg2rad(30))
+    four = decode_grasps(out, points, codec, 0.5, 100, 0.03, np.deg2rad(30), top_bins=2)
+    assert len(one) == 1 and len(four) == 4
+    assert np.allclose(four.positions[0], one.positions[0]) and np.isclose(four.scores[0], one.scores[0])
+    p = one.scores[0]
+    assert np.allclose(sorted(four.scores, reverse=True), [p, p * np.exp(-1.0), p * np.exp(-2.0), p * np.exp(-3.0)])
+
+
 def test_decoding_ranks_and_suppresses_duplicates(codec):
     layout = HeadLayout()
     out = one_hot_outputs(6, layout)
