@@ -3,6 +3,7 @@
     python -m hgc.eval.tables protocols r1.json r2.json ...   # methods x protocols, each at its own friction
     python -m hgc.eval.tables friction r1.json ...            # SR / CR against friction, per method and protocol
     python -m hgc.eval.tables budget g55.json g220.json ...   # the planner: SR / CR against its SA steps
+    python -m hgc.eval.tables selection r1.json ...           # candidates x ranker: SR, CR, per type, outcomes
 
 ``NAME=FILE`` names a file's rows (the method column; for ``budget``, the SA steps).
 
@@ -99,9 +100,30 @@ def budget_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+TYPE_ABBREVIATIONS = {"parallel_extension": "PE", "pen_pinch": "PP", "palmar_pinch": "PaP",
+                      "precision_sphere": "PS", "medium_wrap": "MW"}
+
+
+def selection_table(rows: list[dict]) -> str:
+    """One row per run: its candidates and ranker (``evaluate.*``), SR and CR with intervals,
+    attempts, SR per type (attempts), outcomes, seconds per view to propose, run."""
+    lines = ["| row | candidates | ranker | SR [95%] | CR [95%] | attempts | SR per type (attempts) | outcomes | "
+             "s / view | run |", "| --- " * 10 + "|"]
+    for s in rows:
+        ev = s.get("evaluate", {})
+        per_type = ", ".join(f"{TYPE_ABBREVIATIONS.get(n, n)} {100 * t['success_rate']:.0f}% ({t['attempts']})"
+                             for n, t in s.get("per_type", {}).items() if t.get("attempts"))
+        outcomes = ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items(), key=lambda kv: -kv[1]))
+        cand = ev.get("candidates", "hgc") + (f", top {ev['top_bins']} bins" if ev.get("top_bins", 1) > 1 else "")
+        lines.append(f"| {label(s)} | {cand} | {ev.get('ranker', 'score')} | {rate(s, 'success_rate')} | "
+                     f"{rate(s, 'completion_rate')} | {s['attempts']} | {per_type} | {outcomes} | "
+                     f"{s['time_per_view_s']:.2f} | {run_id(s)} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("table", choices=["protocols", "friction", "budget"])
+    p.add_argument("table", choices=["protocols", "friction", "budget", "selection"])
     p.add_argument("files", nargs="+", help="flows.evaluate JSON files; NAME=FILE labels a file's rows")
     args = p.parse_args(argv)
     rows = []
@@ -117,6 +139,8 @@ def main(argv=None) -> None:
             given = s.get("label", "")
             s["graspit_steps"] = int(given) if given.isdigit() else s.get("evaluate", {}).get("graspit_steps")
         print(budget_table(rows))
+    elif args.table == "selection":
+        print(selection_table(rows))
     else:
         print((protocols_table if args.table == "protocols" else friction_table)(rows))
 

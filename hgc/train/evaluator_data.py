@@ -4,7 +4,8 @@ The scenes stage executes ~80 grasps per object in each scene and keeps every ou
 the scene's trial table (``hgc.io.scene_trials``), with the pose each execution was sent to
 (``aim_position`` / ``aim_quaternion``, object frame at rest). One execution and one view of
 its scene make one sample: the view's cloud cropped around the sent pose in the palm frame
-(``hgc.grasps.local_cloud``), the type, and the outcome (lifted = 1, anything else = 0). A
+(``hgc.grasps.local_cloud``), the type, and the outcome (the object rose over 20 cm = 1,
+anything else = 0; see ``LIFTED_OUTCOMES``). A
 scene's four views give four samples of one execution, each as that camera saw it. Views
 that show fewer than ``evaluator.min_target_points`` points of the target are skipped.
 """
@@ -22,6 +23,13 @@ from hgc.geometry import make_pose, quat_to_matrix
 from hgc.grasps.local_cloud import grasp_crops, grasp_globals
 from hgc.hand.grasp_types import NUM_TYPES
 from hgc.records import RowRecords
+
+
+# Outcomes of a scenes-stage execution in which the object, grasped as sent, rose over the lift
+# threshold: "lifted", and two that the label stage then refused for reasons of its own
+# ("closed_collides": the closed hand overlaps a neighbour in FCL; "not_repeated": the stored
+# stall pose, executed again, failed). The evaluation judges the pose as sent, so all three are 1.
+LIFTED_OUTCOMES = ("lifted", "closed_collides", "not_repeated")
 
 
 @dataclass(frozen=True)
@@ -60,6 +68,7 @@ def trial_columns(table) -> dict[str, np.ndarray]:
     col = {name: np.asarray(table[name].to_numpy(zero_copy_only=False))[rows]
            for name in ("scene_id", "object_index", "type", "success", "outcome")}
     col["aim"] = make_pose(quat_to_matrix(quat), pos)
+    col["success"] = np.isin(col["outcome"].astype(str), LIFTED_OUTCOMES)  # the execution as sent lifted
     return col
 
 

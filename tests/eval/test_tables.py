@@ -32,3 +32,16 @@ def test_budget_rows_sorted_by_steps():
             {**_summary("approach", None, 0.1, "b55"), "graspit_steps": 55}]
     lines = tables.budget_table(rows).splitlines()[2:]
     assert lines[0].startswith("| 55 | 40 |") and lines[1].startswith("| 450 |")  # 10 s x 4 views / 1 scene
+
+
+def test_selection_rows_name_source_ranker_and_types(tmp_path):
+    s = _summary("approach", None, 0.5, "abcdef123")
+    s["evaluate"] = {"candidates": "both", "ranker": "evaluator", "top_bins": 2}
+    s["per_type"] = {"parallel_extension": {"attempts": 10, "success_rate": 0.6},
+                     "pen_pinch": {"attempts": 0, "success_rate": None}}
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps(s))
+    tables.main(["selection", f"evaluator=both={f}"])
+    row = tables.selection_table([{**x, "label": "ev"} for x in tables.summaries([f])]).splitlines()[2]
+    assert row.startswith("| ev | both, top 2 bins | evaluator | 50.0% [45.0, 55.0] |")
+    assert "PE 60% (10)" in row and "PP" not in row and "`abcdef12`" in row

@@ -1,0 +1,72 @@
+"""Time per view to propose: the evaluation's whole selection (candidates, evaluator, cloud checks).
+
+    python benchmarks/selection.py [--data-dir data] [--views 8] [--set evaluate.ranker=evaluator ...]
+
+Runs the selection ``flows.evaluate`` sends to MuJoCo (``hgc.eval.methods.hgc_method_from_config``)
+on the first ``--views`` stored test views, with the shipped HGC-Net unless ``--checkpoint``
+and the evaluator of ``evaluate.evaluator_checkpoint`` (the shipped one when empty). Nothing
+is executed. Prints per view the seconds and the grasps returned, the median, and ends with
+one JSON line (``time_per_view_s`` = the median).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hgc.config import load_config  # noqa: E402
+from hgc.eval.methods import hgc_method_from_config  # noqa: E402
+from hgc.hand import load_hand  # noqa: E402
+from hgc.io.scenes import stored_views  # noqa: E402
+from hgc.model import GraspPredictor  # noqa: E402
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--config", default=None)
+    p.add_argument("--set", dest="overrides", action="append", default=[])
+    p.add_argument("--data-dir", default="data")
+    p.add_argument("--checkpoint", default=None)
+    p.add_argument("--views", type=int, default=8)
+    p.add_argument("--threads", type=int, default=2)
+    a = p.parse_args()
+    torch.set_num_threads(a.threads)
+    cfg = load_config(a.config, a.overrides)
+    ev = cfg.evaluate
+    hand = load_hand(cfg.hand.name)
+    predictor = None
+    if ev.candidates != "sampler":
+        predictor = GraspPredictor.from_checkpoint(a.checkpoint, device="cpu", min_score=ev.min_score,
+                                                   max_candidates=ev.max_candidates, top_bins=ev.top_bins)
+    scorer = None
+    if ev.ranker == "evaluator":
+        from hgc.model.evaluator_scorer import EvaluatorScorer
+
+        scorer = EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None)
+    propose = hgc_method_from_config(predictor, hand, cfg, scorer)
+    store, indices = stored_views(a.data_dir, "test")
+    views = [store.view(i) for i in indices[:a.views]]
+    propose(views[0])  # warm-up
+    times = []
+    for v in views:
+        t = time.perf_counter()
+        g = propose(v)
+        times.append(time.perf_counter() - t)
+        print(f"{v.view_id}: {times[-1]:.3f} s, {len(g)} grasps", flush=True)
+    med = statistics.median(times)
+    print(f"median {med:.3f} s per view over {len(views)} views ({ev.candidates} candidates, {ev.ranker} ranker, "
+          f"{a.threads} torch threads)")
+    print(json.dumps({"time_per_view_s": round(med, 4), "max_s": round(max(times), 4), "views": len(views),
+                      "candidates": ev.candidates, "ranker": ev.ranker, "top_bins": ev.top_bins}))
+
+
+if __name__ == "__main__":
+    main()
