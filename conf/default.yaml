@@ -118,8 +118,8 @@ evaluate:
   clearing_counts: [4, 8, 12]
   pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run
 evaluator:                 # the grasp evaluator: P(lift | cloud around a grasp, type) (python -m flows.train_evaluator)
-  num_points: 256          # cloud points per grasp's hand-frame crop
-  width: 256
+  num_points: 128          # cloud points per grasp's hand-frame crop
+  width: 128
   epochs: 12
   batch_size: 256
   lr: 0.001

@@ -85,6 +85,9 @@ def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParse
     """
     if not os.environ.get("HGC_TRACEBACK"):
         quiet_console_tracebacks()
+    from hgc.memory import keep_freed_memory
+
+    keep_freed_memory()  # torch's large temporaries from the heap, not fresh mmaps (hgc.memory)
     try:
         args = parse_stage_args(parser, argv)
         if temporary_api:

@@ -12,8 +12,8 @@ from hgc.config.base import _require, _Section
 class EvaluatorConfig(_Section):
     """P(lift | cloud around a grasp, type), trained on every in-scene execution (``flows.train_evaluator``)."""
 
-    num_points: int = 256  # cloud points per grasp's crop (hgc.grasps.local_cloud)
-    width: int = 256  # the per-point MLP's widest layer
+    num_points: int = 128  # cloud points per grasp's crop (hgc.grasps.local_cloud)
+    width: int = 128  # the per-point MLP's widest layer
     epochs: int = 12
     batch_size: int = 256  # grasps per step
     lr: float = 0.001  # Adam
