@@ -95,7 +95,8 @@ def main() -> None:
                 any_lift[o] |= ok
         objects_any += any_lift.tolist()
         print(f"{scene_id}: {int(any_lift.sum())}/{len(records)} objects lifted from some view; "
-              f"{reachable}/{pairs} pairs so far, {executions} executions, {time.perf_counter() - t0:.0f} s", flush=True)
+              f"{reachable}/{pairs} pairs so far, {executions} executions, {time.perf_counter() - t0:.0f} s",
+              flush=True)
     out = {"ceiling_cr": reachable / max(pairs, 1), "pairs": pairs, "reachable_pairs": reachable,
            "objects_liftable": float(np.mean(objects_any)) if objects_any else 0.0, "executions": executions,
            "lifted": lifted, "per_object": a.per_object, "scenes": len(per_scene), "layout": cfg.scenes.layout,

@@ -21,7 +21,7 @@ from flows.cli import run_main
 
 # command -> (flows module, config sections it reads, one line of help)
 COMMANDS: dict[str, tuple[str, tuple[str, ...], str]] = {
-    "run": ("flows.pipeline", ("run", "hand", "objects", "grasps", "scenes", "model", "train", "evaluate"),
+    "run": ("flows.pipeline", ("run", "hand", "objects", "grasps", "scenes", "model", "train", "evaluator", "evaluate"),
             "the main job: every stage end to end, then the evaluation"),
     "objects": ("flows.objects", ("run", "objects"), "build the object library"),
     "grasps": ("flows.grasps", ("run", "hand", "grasps"), "simulate single-object grasps in MuJoCo"),

@@ -24,8 +24,8 @@ from flows.serve import with_served
 from hgc.config import Config
 from hgc.hand import load_hand
 from hgc.io import SceneStore
-from hgc.io.scene_trials import read_scene_trials
 from hgc.io.objects import OBJECTS_DIR
+from hgc.io.scene_trials import read_scene_trials
 from hgc.io.scenes import SCENES_DIR
 from hgc.model.evaluator_scorer import load_evaluator
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model, plot_curves
@@ -197,7 +197,8 @@ def summary(out: dict) -> str:
     nan = float("nan")
     return "\n".join([
         f"evaluator: best epoch {out['best_epoch']} in {out['seconds'] / 60:.1f} min; samples {out['samples']}; "
-        f"MLflow run {out['run_id']}, model {MODEL_NAME} version {out['model_version']}; checkpoint {out['checkpoint']}",
+        f"MLflow run {out['run_id']}, model {MODEL_NAME} version {out['model_version']}; "
+        f"checkpoint {out['checkpoint']}",
         f"{'':<8}{'loss':>8}{'AUC':>8}{'ECE':>8}{'top-2':>8}{'lifted':>8}",
         *(f"{name:<8}{m.get(f'{name}/loss', nan):>8.3f}{m.get(f'{name}/auc', nan):>8.3f}"
           f"{m.get(f'{name}/ece', nan):>8.3f}{m.get(f'{name}/top2_precision', nan):>8.3f}"

@@ -1,6 +1,5 @@
 """keep_freed_memory: large freed blocks stay in the process, so reallocating them faults no pages."""
 
-import resource
 import subprocess
 import sys
 

@@ -203,7 +203,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
     per_type = max(sc.trials_per_object // len(cfg.grasps.types), 1)
     trials: dict[str, list] = {k: [] for k in ("scene_id", "object_index", "object_id", "source", "point_id",
                                                "type", "depth", "angle", "position", "quaternion", "joints",
-                                               "aim_position", "aim_quaternion", "success", "outcome", "lift", "steps", "robustness")}
+                                               "aim_position", "aim_quaternion", "success", "outcome", "lift",
+                                               "steps", "robustness")}
     out = []
     for i, rec in enumerate(records):
         store = read_object_grasps(root, rec.object_id)
@@ -242,7 +243,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
                     depth=float(props.depth[k] - shortfall), angle=float(props.angle[k]),
                     position=r.palm_in_object[:3, 3], quaternion=matrix_to_quat(r.palm_in_object[:3, :3]),
                     joints=r.joints, aim_position=props.palm[k][:3, 3],
-                    aim_quaternion=matrix_to_quat(props.palm[k][:3, :3]), success=ok, outcome=outcome, lift=float(r.lift), steps=int(r.steps),
+                    aim_quaternion=matrix_to_quat(props.palm[k][:3, :3]), success=ok, outcome=outcome,
+                    lift=float(r.lift), steps=int(r.steps),
                     robustness=robust)
             if not ok:
                 continue

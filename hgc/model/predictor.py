@@ -49,7 +49,8 @@ def resolve_device(name: str = "auto") -> torch.device:
     return torch.device(name)
 
 
-DECODING_KEYS = ("min_score", "max_candidates", "nms_distance", "nms_angle", "top_bins")  # ModelConfig fields of prediction only
+# ModelConfig fields of prediction only
+DECODING_KEYS = ("min_score", "max_candidates", "nms_distance", "nms_angle", "top_bins")
 
 
 class GraspPredictor:

@@ -24,7 +24,6 @@ from hgc.grasps.local_cloud import grasp_crops, grasp_globals
 from hgc.hand.grasp_types import NUM_TYPES
 from hgc.records import RowRecords
 
-
 # Outcomes of a scenes-stage execution in which the object, grasped as sent, rose over the lift
 # threshold: "lifted", and two that the label stage then refused for reasons of its own
 # ("closed_collides": the closed hand overlaps a neighbour in FCL; "not_repeated": the stored
