@@ -111,6 +111,7 @@ evaluate:
   ranker: score            # score (HGC-Net's graspable probability) or evaluator (the grasp evaluator's P(lift))
   evaluator_checkpoint: "" # path or models:/NAME/VERSION; "" = the shipped one (the main job: its own)
   rank_per_object: 48      # candidates per object and source the evaluator scores
+  rank_fallback: false     # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
   sampler_per_object: 96   # cloud-sampler candidates per seen object
   graspit_proposals: 360   # per scene (paper: 360)
   graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)
@@ -120,11 +121,11 @@ evaluate:
 evaluator:                 # the grasp evaluator: P(lift | cloud around a grasp, type) (python -m flows.train_evaluator)
   num_points: 128          # cloud points per grasp's hand-frame crop
   width: 128
-  epochs: 12
+  epochs: 8
   batch_size: 256
   lr: 0.001
-  weight_decay: 0.0001
-  dropout: 0.2
+  weight_decay: 0.001
+  dropout: 0.3
   jitter: 0.001
   min_target_points: 20    # a view must show this many points of the target for an execution to be a sample
   val_scenes: 4            # train scenes held out (the last ones, as train.val_scenes)

@@ -30,7 +30,7 @@ from hgc.io.scenes import SCENES_DIR
 from hgc.model.evaluator_scorer import load_evaluator
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model, plot_curves
 from hgc.train.evaluator_data import ExecutionSamples, build_samples, trial_columns
-from hgc.train.evaluator_loop import predict_samples, sample_metrics, train_evaluator
+from hgc.train.evaluator_loop import TRAIN_CROP_FACTOR, predict_samples, sample_metrics, train_evaluator
 from hgc.train.loop import split_views
 from hgc.train.metrics import calibration
 
@@ -55,7 +55,8 @@ def split_samples(cfg: Config, data_dir: str, split: str, progress: bool = True)
         return {"test": build_samples(store, range(store.num_views), trials, ev.num_points, ev.min_target_points,
                                       seed + 2, progress)}
     train_idx, val_idx = split_views(store, ev.val_scenes)
-    out = {"train": build_samples(store, train_idx, trials, ev.num_points, ev.min_target_points, seed, progress)}
+    out = {"train": build_samples(store, train_idx, trials, ev.num_points * TRAIN_CROP_FACTOR, ev.min_target_points,
+                                  seed, progress)}
     if val_idx:
         out["val"] = build_samples(store, val_idx, trials, ev.num_points, ev.min_target_points, seed + 1, progress)
     return out
@@ -129,7 +130,8 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
                 scorer = EvaluatorScorer.from_checkpoint(out)
                 select, explore = selection_methods(cfg, hand, scorer, checkpoint)
                 views = round_scene_views(store, train_idx, r, ec.round_scenes)
-                new, figures = run_round(store, views, hand, library, select, explore, cfg, cfg.run.seed + 100 + r)
+                new, figures = run_round(store, views, hand, library, select, explore, cfg, cfg.run.seed + 100 + r,
+                                         crop_factor=TRAIN_CROP_FACTOR)
                 if new is not None:
                     samples["train"] = concat_samples([samples["train"], new])
                 executions += figures["picked"] + figures["explored"]

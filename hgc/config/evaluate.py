@@ -71,6 +71,10 @@ class EvaluateConfig(_Section):
     # With ranker evaluator: the candidates of every object (and source) the evaluator scores,
     # the first ones in the source's own order (HGC-Net's score; the sampler's random order).
     rank_per_object: int = 48
+    # With ranker evaluator: the other candidates follow the scored ones (score 0, in their
+    # sources' order), so an object whose scored candidates all fail the cloud checks still
+    # gets one; false: such an object gets no grasp.
+    rank_fallback: bool = False
     sampler_per_object: int = 96  # candidates the cloud sampler draws per seen object
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360

@@ -14,11 +14,11 @@ class EvaluatorConfig(_Section):
 
     num_points: int = 128  # cloud points per grasp's crop (hgc.grasps.local_cloud)
     width: int = 128  # the per-point MLP's widest layer
-    epochs: int = 12
+    epochs: int = 8
     batch_size: int = 256  # grasps per step
     lr: float = 0.001  # Adam
-    weight_decay: float = 0.0001
-    dropout: float = 0.2
+    weight_decay: float = 0.001
+    dropout: float = 0.3
     jitter: float = 0.001  # m, std of Gaussian jitter on the crop's points (augmentation; 0 = none)
     # A (view, execution) pair is a sample only when the view shows at least this many points of
     # the grasp's target: a robot proposes no grasp on an object it does not see.

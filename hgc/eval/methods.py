@@ -54,7 +54,8 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
 
 def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True,
                per_object: int = 2, sweep: bool = False, sweep_clearance: float = 0.0, depth_offset: float = 0.0,
-               type_weights=None, sampler=None, use_network: bool = True, scorer=None, rank_per_object: int = 48):
+               type_weights=None, sampler=None, use_network: bool = True, scorer=None, rank_per_object: int = 48,
+               rank_fallback: bool = False):
     """HGC-Net on the view's cloud (``GraspPredictor.predict``), optionally pooled with other
     candidates and re-ranked by the grasp evaluator.
 
@@ -77,7 +78,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
             sampler / both); use_network: False = the sampler's candidates alone.
         scorer: an ``EvaluatorScorer``: the first ``rank_per_object`` candidates of every object
             and source are re-ranked by its P(lift) (``hgc.eval.ranking``, ``evaluate.ranker``);
-            None = the sources' own scores, pooled.
+            None = the sources' own scores, pooled. rank_fallback: the unscored rest follows them.
     """
     final = predictor.codec.joint_final if predictor is not None else None
 
@@ -97,7 +98,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
         sources = ([network(view)] if use_network else []) + ([sampler(view)] if sampler is not None else [])
         if scorer is not None:
             grasps = rank_by_evaluator(scorer, sources, view.points.astype(float), view.object_index,
-                                       rank_per_object)
+                                       rank_per_object, fallback=rank_fallback)
         elif len(sources) == 1:
             grasps = sources[0]
         else:
@@ -127,7 +128,8 @@ def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None):
     return hgc_method(predictor, hand if ev.pregrasp_check else None, ev.pregrasp_clearance, ev.joint_head,
                       ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights,
                       sampler=sampler, use_network=ev.candidates != "sampler",
-                      scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object)
+                      scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object,
+                      rank_fallback=ev.rank_fallback)
 
 
 def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):

@@ -74,9 +74,9 @@ def grasp_crops(points: np.ndarray, object_index: np.ndarray, palm_poses: np.nda
     tree = tree if tree is not None else cKDTree(points)
     R, t = palm_poses[:, :3, :3], palm_poses[:, :3, 3]
     centres = t + np.einsum("kij,j->ki", R, BOX_CENTRE)
-    near = tree.query_ball_point(centres, BOX_RADIUS)
+    near = tree.query_ball_point(centres, BOX_RADIUS, return_sorted=True)
     for k, idx in enumerate(near):
-        idx = np.asarray(sorted(idx), dtype=int)
+        idx = np.asarray(idx, dtype=int)
         local = (points[idx] - t[k]) @ R[k]
         keep = _in_box(local)
         chosen = _draw(np.flatnonzero(keep), num_points, rng)

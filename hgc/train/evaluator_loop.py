@@ -1,7 +1,9 @@
 """Training the grasp evaluator on execution samples (``hgc.train.evaluator_data``).
 
 Binary cross-entropy on lifted / not lifted, Adam, the checkpoint with the lowest
-validation log loss kept (validation = held-out train scenes, whole). Metrics per epoch
+validation log loss kept (validation = held-out train scenes, whole). Training crops may
+hold more points than ``evaluator.num_points`` (``TRAIN_CROP_FACTOR``): each step draws a
+fresh subset of them (augmentation); validation crops hold exactly ``num_points``. Metrics per epoch
 through ``log(metrics, epoch)``: train loss; validation loss, AUC, ECE, Brier, positive
 rate and the precision of the top 2 per (view, object) pair.
 """
@@ -26,6 +28,10 @@ from hgc.train.evaluator_data import ExecutionSamples
 from hgc.train.metrics import calibration, roc_auc, top_k_precision
 
 EVAL_BATCH = 1024  # samples per forward pass in validation
+# Training crops hold this many times evaluator.num_points points; each step sees a fresh subset.
+# Measured (issue 24): with fixed crops of num_points the validation loss rose from epoch 2 on
+# while the training loss fell 0.52 -> 0.24 in 8 epochs (each execution is 4 samples of one grasp).
+TRAIN_CROP_FACTOR = 2
 
 
 @dataclass(frozen=True)
@@ -81,6 +87,8 @@ def train_evaluator(cfg: EvaluatorConfig, train: ExecutionSamples, val: Executio
         for s in range(0, n, cfg.batch_size):
             idx = np.sort(order[s:s + cfg.batch_size])
             crops = torch.from_numpy(train.crops[idx].astype(np.float32))
+            if crops.shape[1] > cfg.num_points:  # a fresh subset of each stored crop every step
+                crops = crops[:, torch.from_numpy(rng.permutation(crops.shape[1])[:cfg.num_points])]
             if cfg.jitter:
                 noise = torch.randn(crops.shape[0], crops.shape[1], 3) * (cfg.jitter / COORD_SCALE)
                 crops[..., :3] += noise

@@ -69,3 +69,19 @@ def test_rank_by_evaluator_orders_by_its_probability_and_caps_per_object():
     # object 0 keeps its first two (rows 0, 1), object 1 both (3, 4); the table's row is dropped
     assert sorted(ranked.point_indices.tolist()) == [0, 1, 3, 4]
     assert np.all(np.diff(ranked.scores) <= 0) and ranked.point_indices[0] == 4
+
+
+def test_rank_fallback_appends_the_unscored_rest_of_each_object():
+    from hgc.eval.ranking import rank_by_evaluator
+
+    class Flat:
+        def score(self, points, object_index, grasps, targets, tree=None):
+            return np.full(len(grasps), 0.7)
+
+    k = 5
+    g = GraspSet(np.zeros((k, 3)), np.tile([1.0, 0, 0, 0], (k, 1)), np.zeros((k, 20)), np.zeros(k, int),
+                 np.linspace(1, 0.5, k), np.array([0, 1, 2, 3, 4]))
+    object_index = np.array([0, 0, 0, 1, -1])
+    ranked = rank_by_evaluator(Flat(), [g], np.zeros((5, 3)), object_index, per_object=1, fallback=True)
+    assert ranked.point_indices.tolist() == [0, 3, 1, 2]  # scored (one per object), then the rest in order
+    assert ranked.scores.tolist() == [0.7, 0.7, 0.0, 0.0]
