@@ -31,6 +31,12 @@ BOX_RADIUS = float(np.linalg.norm(BOX_HI - BOX_LO) / 2)  # m, a ball around the 
 COORD_SCALE = 0.1  # m per unit of the evaluator's coordinates
 POINT_CHANNELS = 5  # x, y, z (palm frame / COORD_SCALE), on target, on table
 TABLE = -1  # object_index of table points (hgc.io.SceneStore)
+# The cloud is first cut to a random subset of at most this many points: a crop keeps a random
+# num_points (128) of the thousands of points a 20k-point view has in a hand box, so a random subset of
+# a random subset is the same draw while the box holds >= num_points x N / CROP_CLOUD_POINTS
+# points. The balls around the hand boxes hold most of a view (the box is 18 x 30 x 24 cm), so the
+# crops cost in proportion to the points: 4000 instead of 20000 cut a view's crops ~4x.
+CROP_CLOUD_POINTS = 4000
 
 
 def _features(local: np.ndarray, owner: np.ndarray, target: int) -> np.ndarray:
@@ -48,6 +54,17 @@ def _draw(inside: np.ndarray, num_points: int, rng: np.random.Generator) -> np.n
     return np.concatenate([inside, rng.choice(inside, num_points - len(inside), replace=True)])
 
 
+def crop_cloud(points: np.ndarray, object_index: np.ndarray, rng: np.random.Generator
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """(points (n, 3) float, object_index (n,)): a random subset of at most ``CROP_CLOUD_POINTS``
+    of the cloud, in cloud order (the whole cloud when it is smaller)."""
+    points, object_index = np.asarray(points, dtype=float), np.asarray(object_index)
+    if len(points) <= CROP_CLOUD_POINTS:
+        return points, object_index
+    keep = np.sort(rng.choice(len(points), CROP_CLOUD_POINTS, replace=False))
+    return points[keep], object_index[keep]
+
+
 def _in_box(local: np.ndarray) -> np.ndarray:
     return np.all((local >= BOX_LO) & (local <= BOX_HI), axis=1)
 
@@ -61,17 +78,18 @@ def grasp_crops(points: np.ndarray, object_index: np.ndarray, palm_poses: np.nda
         object_index: (N,) int, the object each point belongs to (-1 = table).
         palm_poses: (K, 4, 4) float, palm -> world, the grasps as they would be sent.
         targets: (K,) int, the object index each grasp is meant for.
-        num_points: points per crop. rng: draws the subsets.
-        tree: a KD-tree of ``points`` when the caller has one.
+        num_points: points per crop. rng: draws the cloud's subset (``crop_cloud``), then the crops'.
+        tree: a KD-tree of ``points`` when the caller has one (used only for a cloud of at most
+            ``CROP_CLOUD_POINTS``, which is not cut).
     Returns: (K, num_points, POINT_CHANNELS) float32; a grasp whose box holds no point gets zeros.
     """
-    points = np.asarray(points, dtype=float)
-    object_index = np.asarray(object_index)
     palm_poses = np.asarray(palm_poses, dtype=float).reshape(-1, 4, 4)
     out = np.zeros((len(palm_poses), num_points, POINT_CHANNELS), dtype=np.float32)
     if len(palm_poses) == 0 or len(points) == 0:
         return out
-    tree = tree if tree is not None else cKDTree(points)
+    cut = len(points) > CROP_CLOUD_POINTS
+    points, object_index = crop_cloud(points, object_index, rng)
+    tree = cKDTree(points) if cut or tree is None else tree
     R, t = palm_poses[:, :3, :3], palm_poses[:, :3, 3]
     centres = t + np.einsum("kij,j->ki", R, BOX_CENTRE)
     near = tree.query_ball_point(centres, BOX_RADIUS, return_sorted=True)
@@ -88,8 +106,10 @@ def grasp_crops(points: np.ndarray, object_index: np.ndarray, palm_poses: np.nda
 def grasp_crops_reference(points: np.ndarray, object_index: np.ndarray, palm_poses: np.ndarray,
                           targets: np.ndarray, num_points: int, rng: np.random.Generator) -> np.ndarray:
     """:func:`grasp_crops` the slow obvious way: every point moved into every palm frame."""
-    points = np.asarray(points, dtype=float)
     out = np.zeros((len(palm_poses), num_points, POINT_CHANNELS), dtype=np.float32)
+    if len(palm_poses) == 0 or len(points) == 0:
+        return out
+    points, object_index = crop_cloud(points, object_index, rng)
     for k, T in enumerate(np.asarray(palm_poses, dtype=float).reshape(-1, 4, 4)):
         local = (np.linalg.inv(T) @ np.c_[points, np.ones(len(points))].T).T[:, :3]
         chosen = _draw(np.flatnonzero(_in_box(local)), num_points, rng)

@@ -17,7 +17,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from hgc.geometry import make_pose, quat_to_matrix
 from hgc.grasps.local_cloud import grasp_crops, grasp_globals
@@ -79,7 +78,7 @@ def grasp_samples(view, poses: np.ndarray, targets: np.ndarray, types: np.ndarra
         outcome: (K,) str.
     """
     points = np.asarray(view.points, dtype=float)
-    crops = grasp_crops(points, view.object_index, poses, targets, num_points, rng, tree=cKDTree(points))
+    crops = grasp_crops(points, view.object_index, poses, targets, num_points, rng)
     return ExecutionSamples(crops=crops, globals_=grasp_globals(poses, types, NUM_TYPES),
                             lifted=np.asarray(lifted, dtype=bool), type=np.asarray(types, dtype=int),
                             outcome=np.asarray(outcome).astype(str), scene=np.full(len(poses), view.scene_id),

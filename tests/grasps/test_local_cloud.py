@@ -1,15 +1,17 @@
 """The cloud around a grasp in the palm frame: fast crop against the slow reference, known points."""
 
 import numpy as np
+import pytest
 
 from hgc.geometry import make_pose, random_rotation
 from hgc.grasps.local_cloud import BOX_HI, BOX_LO, COORD_SCALE, grasp_crops, grasp_crops_reference, grasp_globals
 
 
-def test_fast_crop_equals_reference():
+@pytest.mark.parametrize("n", [6000, 12000])  # a cloud kept whole, and one cut to CROP_CLOUD_POINTS first
+def test_fast_crop_equals_reference(n):
     rng = np.random.default_rng(0)
-    pts = rng.uniform(-0.3, 0.3, (6000, 3))
-    owner = rng.integers(-1, 4, 6000)
+    pts = rng.uniform(-0.3, 0.3, (n, 3))
+    owner = rng.integers(-1, 4, n)
     poses = np.stack([make_pose(random_rotation(rng), rng.uniform(-0.1, 0.1, 3)) for _ in range(12)])
     targets = rng.integers(0, 4, 12)
     for m in (64, 2000):  # a subset of the box, and fewer points than asked (repeats)
