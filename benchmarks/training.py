@@ -37,7 +37,13 @@ def main() -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[])
     p.add_argument("--data-dir", default="data")
     p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--plain-malloc", action="store_true",
+                   help="leave glibc's malloc as it is (the flows call hgc.memory.keep_freed_memory)")
     a = p.parse_args()
+    if not a.plain_malloc:
+        from hgc.memory import keep_freed_memory
+
+        keep_freed_memory()
     cfg = load_config(a.config, a.overrides)
     tc = cfg.train
     torch.set_num_threads(tc.threads)
@@ -50,7 +56,10 @@ def main() -> None:
     weights = LossWeights.from_config(tc)
     rng = np.random.default_rng(0)
     times = []
+    cpu = None
     for step in range(a.steps + 1):
+        if step == 1:
+            cpu = resource.getrusage(resource.RUSAGE_SELF)
         t = time.perf_counter()
         batch = collate_views([ds[int(i)] for i in rng.choice(n_views, tc.batch_size)])
         loss = hgc_losses(model(batch["points"]), batch, weights)["total"]
@@ -60,12 +69,16 @@ def main() -> None:
         if step:  # the first step warms up
             times.append(time.perf_counter() - t)
     med = statistics.median(times)
-    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    end = resource.getrusage(resource.RUSAGE_SELF)
+    peak_gb = end.ru_maxrss / 2**20
+    user, system = (end.ru_utime - cpu.ru_utime) / a.steps, (end.ru_stime - cpu.ru_stime) / a.steps
     figures = {"step_s_median": round(med, 3), "views_per_s": round(tc.batch_size / med, 3),
                "batch_size": tc.batch_size, "num_points": tc.num_points, "threads": tc.threads,
-               "peak_rss_gb": round(peak_gb, 3)}
+               "peak_rss_gb": round(peak_gb, 3), "user_s_per_step": round(user, 3),
+               "system_s_per_step": round(system, 3), "plain_malloc": a.plain_malloc}
     print(f"training: batch {tc.batch_size} x {tc.num_points} points, {tc.threads} threads: median step {med:.3f} s, "
-          f"{figures['views_per_s']:.2f} views/s; peak memory {peak_gb:.2f} GB")
+          f"{figures['views_per_s']:.2f} views/s; per step {user:.2f} s user, {system:.2f} s system; "
+          f"peak memory {peak_gb:.2f} GB")
     print(json.dumps(figures))
 
 
