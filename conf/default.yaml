@@ -108,10 +108,10 @@ evaluate:
   top_bins: 1              # the evaluation's model.top_bins
   joint_head: true         # false: ignore the predicted joints, close toward the final preset (ablation)
   candidates: hgc          # hgc (HGC-Net's grasps), sampler (cloud-only Eq. 1 candidates), both
-  ranker: score            # score (HGC-Net's graspable probability) or evaluator (the grasp evaluator's P(lift))
+  ranker: evaluator        # evaluator (the grasp evaluator's P(lift)) or score (HGC-Net's graspable probability: the paper's)
   evaluator_checkpoint: "" # path or models:/NAME/VERSION; "" = the shipped one (the main job: its own)
   rank_per_object: 48      # candidates per object and source the evaluator scores
-  rank_fallback: false     # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
+  rank_fallback: true      # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
   sampler_per_object: 96   # cloud-sampler candidates per seen object
   graspit_proposals: 360   # per scene (paper: 360)
   graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)

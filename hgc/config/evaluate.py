@@ -64,17 +64,19 @@ class EvaluateConfig(_Section):
     # toward the final preset) or "both" (the two pooled).
     candidates: Literal["hgc", "sampler", "both"] = "hgc"
     # What orders the candidates of an object before the checks and the top per_object:
-    # "score" (HGC-Net's graspable probability; the sampler's are all equal) or "evaluator"
-    # (the grasp evaluator's P(lift), hgc.model.grasp_evaluator).
-    ranker: Literal["score", "evaluator"] = "score"
+    # "score" (HGC-Net's graspable probability; the sampler's are all equal: the paper's
+    # selection) or "evaluator" (the grasp evaluator's P(lift), hgc.model.grasp_evaluator).
+    # Measured (issue 24, 10 test scenes each): dense SR 35.6 -> 39.9%, CR 33.1 -> 35.0% (with
+    # rank_fallback); structured SR 38.7 -> 51.4%, CR 49.4 -> 54.1%.
+    ranker: Literal["score", "evaluator"] = "evaluator"
     evaluator_checkpoint: str = ""  # the evaluator's checkpoint: a path or models:/NAME/VERSION ("" = the shipped one)
     # With ranker evaluator: the candidates of every object (and source) the evaluator scores,
     # the first ones in the source's own order (HGC-Net's score; the sampler's random order).
     rank_per_object: int = 48
     # With ranker evaluator: the other candidates follow the scored ones (score 0, in their
     # sources' order), so an object whose scored candidates all fail the cloud checks still
-    # gets one; false: such an object gets no grasp.
-    rank_fallback: bool = False
+    # gets one; false: such an object gets no grasp (measured, dense: CR 31.6% against 35.0%).
+    rank_fallback: bool = True
     sampler_per_object: int = 96  # candidates the cloud sampler draws per seen object
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360

@@ -89,3 +89,22 @@ class EvaluatorScorer:
             g = torch.from_numpy(glob[s:s + SCORE_BATCH]).to(self.device)
             out.append(torch.sigmoid(self.model(c, g)).double().cpu().numpy())
         return np.concatenate(out)
+
+
+def export_evaluator(src: str | Path, dst: str | Path = SHIPPED_EVALUATOR, **provenance: Any) -> Path:
+    """Copy an evaluator checkpoint to ``dst`` (default: the repo's shipped one) with, beside it,
+    ``<dst>.json``: its epoch, metrics, rounds, MLflow run id, config and ``provenance``::
+
+        python -c "from hgc.model.evaluator_scorer import export_evaluator as e; e('data/models/grasp-evaluator.pt')"
+    """
+    import json
+
+    _, cfg, ckpt = load_evaluator(src)
+    keep = {k: ckpt[k] for k in ("format", "model", "evaluator", "epoch", "metrics", "mlflow_run_id", "rounds")
+            if k in ckpt}
+    dst = _save_atomic(keep, Path(dst))
+    info = {"source": str(src), "epoch": ckpt["epoch"], "mlflow_run_id": ckpt.get("mlflow_run_id"),
+            "metrics": ckpt.get("metrics", {}), "rounds": ckpt.get("rounds", []),
+            "evaluator": cfg.model_dump(mode="json"), **provenance}
+    dst.with_suffix(".json").write_text(json.dumps(info, indent=1, sort_keys=True) + "\n")
+    return dst
