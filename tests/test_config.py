@@ -8,7 +8,7 @@ import pytest
 from hgc.config import ConfigError, load_config
 
 
-@pytest.mark.parametrize("name", ["smoke", "paper"])
+@pytest.mark.parametrize("name", ["smoke", "paper", "ship"])
 def test_shipped_configs_load_and_change_what_they_say(repo_root, name):
     """Every key a shipped config sets is taken as written (none ignored or silently coerced)."""
     import yaml
