@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ctypes
 import importlib.abc
+import os
 import signal
 import subprocess
 import sys
@@ -67,9 +68,24 @@ class _PatchOnImport(importlib.abc.MetaPathFinder):
         return None
 
 
+# The server setting that turns off its telemetry service (Prefect 3's
+# prefect.server.services.telemetry): offline, each temporary server printed one
+# "ERROR | prefect.server.services.telemetry - Failed to send telemetry" line.
+ANALYTICS_SETTING = "PREFECT_SERVER_ANALYTICS_ENABLED"
+
+
+def without_telemetry(env: dict | None = None) -> dict:
+    """``env`` (None: this process's environment) with the server's telemetry off, unless the
+    user set ``PREFECT_SERVER_ANALYTICS_ENABLED`` themselves."""
+    out = dict(os.environ if env is None else env)
+    out.setdefault(ANALYTICS_SETTING, "false")
+    return out
+
+
 def _patch(server) -> bool:
     """Wrap the one method that spawns the server (``SubprocessASGIServer._run_uvicorn_command``)
-    so that its ``subprocess.Popen`` call passes a ``preexec_fn``. False, changing nothing, if
+    so that its ``subprocess.Popen`` call passes a ``preexec_fn`` and an environment without
+    telemetry (:func:`without_telemetry`). False, changing nothing, if
     this Prefect version has no such method (its servers then behave as before)."""
     cls = getattr(server, "SubprocessASGIServer", None)
     spawn = getattr(cls, "_run_uvicorn_command", None)
@@ -82,6 +98,7 @@ def _patch(server) -> bool:
 
             def popen_with_deathsig(*args, **kwargs):
                 kwargs.setdefault("preexec_fn", _die_with_parent)
+                kwargs["env"] = without_telemetry(kwargs.get("env"))
                 return popen(*args, **kwargs)
 
             subprocess.Popen = popen_with_deathsig

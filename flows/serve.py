@@ -62,8 +62,10 @@ def ensure_server(port: int, log=print) -> tuple[str, bool]:
         log(f"Prefect server: using the one running at {url}")
         return url, False
     log(f"Prefect server: starting one at {url} (it stops when flows.serve stops)")
+    from flows.prefect_server import without_telemetry
+
     r = subprocess.run([sys.executable, "-m", "prefect", "server", "start", "--host", "127.0.0.1", "--port",
-                        str(port), "--background"], capture_output=True, text=True)
+                        str(port), "--background"], capture_output=True, text=True, env=without_telemetry())
     deadline = time.time() + SERVER_START_TIMEOUT_S
     while not healthy(url):
         if time.time() > deadline:

@@ -104,3 +104,25 @@ def test_serve_stops_the_server_it_started(repo_root, tmp_path):
     view = subprocess.run([sys.executable, "-m", "prefect", "config", "view"], env=env, capture_output=True,
                           text=True, timeout=120)
     assert url not in view.stdout  # the profile no longer names the stopped server
+
+
+def test_an_offline_flow_prints_no_error_from_its_temporary_server(repo_root, tmp_path):
+    """The temporary server hgc starts has Prefect's telemetry off (flows.prefect_server):
+    on this machine without internet a flow's log holds no ERROR line (it held one, from
+    prefect.server.services.telemetry, per server); its server carries the setting."""
+    env = _fresh_env(tmp_path)
+    env.pop("PREFECT_SERVER_ANALYTICS_ENABLED", None)  # the tests' own setting off: hgc's must do it
+    env["PREFECT_LOGGING_LEVEL"] = "INFO"  # every line, as a user sees them
+    proc = subprocess.Popen([sys.executable, "-m", "flows.objects", "--config", "conf/smoke.yaml", "--data-dir",
+                             str(tmp_path / "data")], cwd=repo_root, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + WAIT_S
+    while not (servers := _server_children(proc.pid)) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.1)
+    if servers:
+        environ = open(f"/proc/{servers[0]}/environ", "rb").read().split(b"\0")
+        assert b"PREFECT_SERVER_ANALYTICS_ENABLED=false" in environ
+    out, _ = proc.communicate(timeout=WAIT_S)
+    assert proc.returncode == 0, out[-2000:]
+    assert servers, "no temporary Prefect server was seen"
+    assert "Starting temporary server" in out and "ERROR" not in out, out[-3000:]
