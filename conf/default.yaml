@@ -111,6 +111,7 @@ evaluate:
   ranker: evaluator        # evaluator (the grasp evaluator's P(lift)) or score (HGC-Net's graspable probability: the paper's)
   evaluator_checkpoint: "" # path or models:/NAME/VERSION; "" = the shipped one (the main job: its own)
   rank_per_object: 48      # candidates per object and source the evaluator scores
+  type_bias: [0.0, 0.0, 0.0, 0.0, 0.0]  # per-type log-odds on the evaluator's P(lift) (benchmarks/type_bias.py)
   rank_fallback: true      # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
   sampler_per_object: 96   # cloud-sampler candidates per seen object
   graspit_proposals: 360   # per scene (paper: 360)

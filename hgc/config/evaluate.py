@@ -77,6 +77,10 @@ class EvaluateConfig(_Section):
     # sources' order), so an object whose scored candidates all fail the cloud checks still
     # gets one; false: such an object gets no grasp (measured, dense: CR 31.6% against 35.0%).
     rank_fallback: bool = True
+    # Per grasp type, log-odds added to the evaluator's P(lift) before ranking: its calibration
+    # on the grasps a selection really sent, fitted on held-out train scenes
+    # (benchmarks/type_bias.py; hgc.eval.ranking.fit_type_bias). 0 = the evaluator as trained.
+    type_bias: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
     sampler_per_object: int = 96  # candidates the cloud sampler draws per seen object
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360

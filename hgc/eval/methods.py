@@ -55,7 +55,7 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
 def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True,
                per_object: int = 2, sweep: bool = False, sweep_clearance: float = 0.0, depth_offset: float = 0.0,
                type_weights=None, sampler=None, use_network: bool = True, scorer=None, rank_per_object: int = 48,
-               rank_fallback: bool = False):
+               rank_fallback: bool = False, type_bias=None):
     """HGC-Net on the view's cloud (``GraspPredictor.predict``), optionally pooled with other
     candidates and re-ranked by the grasp evaluator.
 
@@ -98,7 +98,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
         sources = ([network(view)] if use_network else []) + ([sampler(view)] if sampler is not None else [])
         if scorer is not None:
             grasps = rank_by_evaluator(scorer, sources, view.points.astype(float), view.object_index,
-                                       rank_per_object, fallback=rank_fallback)
+                                       rank_per_object, fallback=rank_fallback, type_bias=type_bias)
         elif len(sources) == 1:
             grasps = sources[0]
         else:
@@ -129,7 +129,7 @@ def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None):
                       ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights,
                       sampler=sampler, use_network=ev.candidates != "sampler",
                       scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object,
-                      rank_fallback=ev.rank_fallback)
+                      rank_fallback=ev.rank_fallback, type_bias=ev.type_bias)
 
 
 def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):

@@ -23,8 +23,40 @@ def first_per_object(grasps: GraspSet, owner: np.ndarray, per_object: int) -> np
     return np.sort(np.concatenate(rows)) if rows else np.zeros(0, dtype=int)
 
 
+MIN_TYPE_ATTEMPTS = 20  # executions of a type below which fit_type_bias leaves its bias at 0
+
+
+def with_type_bias(p: np.ndarray, types: np.ndarray, type_bias) -> np.ndarray:
+    """(K,) probabilities ``p`` shifted by a per-type log-odds bias (``type_bias`` (5,))."""
+    logit = np.log(np.clip(p, 1e-6, 1 - 1e-6)) - np.log1p(-np.clip(p, 1e-6, 1 - 1e-6))
+    return 1.0 / (1.0 + np.exp(-(logit + np.asarray(type_bias, dtype=float)[np.asarray(types, dtype=int)])))
+
+
+def fit_type_bias(p: np.ndarray, lifted: np.ndarray, types: np.ndarray, num_types: int = 5) -> np.ndarray:
+    """(num_types,) the log-odds bias per type that minimizes the log loss of ``with_type_bias``
+    on executed grasps (P(lift) ``p`` (K,), outcomes ``lifted`` (K,) bool, ``types`` (K,)): the
+    evaluator recalibrated per type on what a selection really sent. A type with fewer than
+    ``MIN_TYPE_ATTEMPTS`` executions keeps 0."""
+    from scipy.optimize import minimize_scalar
+
+    p, y, types = np.asarray(p, float), np.asarray(lifted, bool), np.asarray(types, int)
+    out = np.zeros(num_types)
+    for t in range(num_types):
+        m = types == t
+        if m.sum() < MIN_TYPE_ATTEMPTS:
+            continue
+
+        def loss(b, m=m, t=t):
+            q = with_type_bias(p[m], np.zeros(m.sum(), int), [b])
+            q = np.clip(q, 1e-6, 1 - 1e-6)
+            return -np.mean(y[m] * np.log(q) + (~y[m]) * np.log(1 - q))
+        out[t] = minimize_scalar(loss, bounds=(-5.0, 5.0), method="bounded").x
+    return out
+
+
 def rank_by_evaluator(scorer, sources: list[GraspSet], points: np.ndarray, object_index: np.ndarray,
-                      per_object: int, tree: cKDTree | None = None, fallback: bool = False) -> GraspSet:
+                      per_object: int, tree: cKDTree | None = None, fallback: bool = False,
+                      type_bias=None) -> GraspSet:
     """The first ``per_object`` grasps of every object of each source, pooled, best P(lift)
     first; their ``scores`` become the evaluator's P(lift).
 
@@ -33,6 +65,8 @@ def rank_by_evaluator(scorer, sources: list[GraspSet], points: np.ndarray, objec
         fallback: the sources' other grasps follow the scored ones, in their sources' order,
             with score 0 (``evaluate.rank_fallback``): an object whose scored grasps all fail
             the cloud checks still gets a grasp.
+        type_bias: (5,) log-odds added per type to the evaluator's P(lift) (``evaluate.type_bias``,
+            :func:`fit_type_bias`); None = none.
     """
     object_index = np.asarray(object_index)
     kept, rest = [], []
@@ -46,6 +80,8 @@ def rank_by_evaluator(scorer, sources: list[GraspSet], points: np.ndarray, objec
     if len(pool) == 0:
         return pool
     p = scorer.score(points, object_index, pool, object_index[pool.point_indices], tree=tree)
+    if type_bias is not None and np.any(np.asarray(type_bias) != 0):
+        p = with_type_bias(p, pool.types, type_bias)
     order = np.argsort(-p, kind="stable")
     ranked = dataclasses.replace(pool.select(order), scores=p[order])
     if not fallback:

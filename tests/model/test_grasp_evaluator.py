@@ -85,3 +85,18 @@ def test_rank_fallback_appends_the_unscored_rest_of_each_object():
     ranked = rank_by_evaluator(Flat(), [g], np.zeros((5, 3)), object_index, per_object=1, fallback=True)
     assert ranked.point_indices.tolist() == [0, 3, 1, 2]  # scored (one per object), then the rest in order
     assert ranked.scores.tolist() == [0.7, 0.7, 0.0, 0.0]
+
+
+def test_type_bias_recalibrates_each_type_to_its_lift_rate():
+    from hgc.eval.ranking import MIN_TYPE_ATTEMPTS, fit_type_bias, with_type_bias
+
+    rng = np.random.default_rng(0)
+    types = np.r_[np.zeros(400, int), np.ones(400, int), np.full(MIN_TYPE_ATTEMPTS - 1, 2)]
+    p = np.full(len(types), 0.5)  # the evaluator says 50% for all
+    lifted = np.r_[rng.uniform(size=400) < 0.8, rng.uniform(size=400) < 0.2, np.zeros(MIN_TYPE_ATTEMPTS - 1, bool)]
+    bias = fit_type_bias(p, lifted, types)
+    assert bias[2] == 0.0 and bias[3] == 0.0  # too few / none: left alone
+    q = with_type_bias(p, types, bias)
+    assert abs(q[types == 0].mean() - lifted[types == 0].mean()) < 1e-3
+    assert abs(q[types == 1].mean() - lifted[types == 1].mean()) < 1e-3
+    assert np.allclose(with_type_bias(np.array([0.3, 0.7]), np.array([0, 1]), np.zeros(5)), [0.3, 0.7])

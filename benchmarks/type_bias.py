@@ -1,0 +1,70 @@
+"""The evaluator's calibration per grasp type on the grasps the selection really sends.
+
+    python benchmarks/type_bias.py [--data-dir data] [--set evaluate.evaluator_checkpoint=...]
+
+Runs the evaluation's selection (``evaluate.*``, the ranker's ``type_bias`` set to 0) on the
+held-out train scenes (the last ``evaluator.val_scenes``: never trained on, never test scenes),
+executes its picks in MuJoCo, and prints per type the mean P(lift) against the share lifted,
+then the per-type log-odds bias that calibrates them (``hgc.eval.ranking.fit_type_bias``), as
+the ``--set evaluate.type_bias=[...]`` to pass. Ends with one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hgc.config import load_config  # noqa: E402
+from hgc.eval.methods import hgc_method_from_config  # noqa: E402
+from hgc.eval.protocol import evaluate_views  # noqa: E402
+from hgc.eval.ranking import fit_type_bias  # noqa: E402
+from hgc.hand import load_hand  # noqa: E402
+from hgc.io import SceneStore  # noqa: E402
+from hgc.model import GraspPredictor  # noqa: E402
+from hgc.model.evaluator_scorer import EvaluatorScorer  # noqa: E402
+from hgc.objects import ObjectLibrary  # noqa: E402
+from hgc.train.loop import split_views  # noqa: E402
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--config", default=None)
+    p.add_argument("--set", dest="overrides", action="append", default=[])
+    p.add_argument("--data-dir", default="data")
+    p.add_argument("--checkpoint", default=None)
+    a = p.parse_args()
+    cfg = load_config(a.config, [*a.overrides, "evaluate.ranker=evaluator", "evaluate.type_bias=[0, 0, 0, 0, 0]"])
+    ev = cfg.evaluate
+    hand = load_hand(cfg.hand.name)
+    predictor = GraspPredictor.from_checkpoint(a.checkpoint, device="cpu", min_score=ev.min_score,
+                                               max_candidates=ev.max_candidates, top_bins=ev.top_bins)
+    scorer = EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None)
+    store = SceneStore(a.data_dir, "train")
+    _, val = split_views(store, cfg.evaluator.val_scenes)
+    result = evaluate_views(store, val, hand, ObjectLibrary(a.data_dir), hgc_method_from_config(predictor, hand, cfg,
+                                                                                                scorer),
+                            cfg.scenes.table_half_extent, per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
+    att = [x for x in result["attempts"] if x.score > 0]  # the fallback's unscored grasps carry score 0
+    prob = np.array([x.score for x in att])
+    lifted = np.array([x.success for x in att])
+    types = np.array([x.type for x in att])
+    bias = fit_type_bias(prob, lifted, types)
+    for t, name in enumerate(hand.type_names):
+        m = types == t
+        if m.any():
+            print(f"{name:<20} {m.sum():>4} attempts: mean P(lift) {prob[m].mean():.3f}, "
+                  f"lifted {lifted[m].mean():.3f}, bias {bias[t]:+.3f}")
+    print(f"{len(att)} attempts on {len(val)} held-out train views, SR {lifted.mean():.3f}")
+    print("--set evaluate.type_bias=[" + ", ".join(f"{b:.2f}" for b in bias) + "]")
+    print(json.dumps({"type_bias": [round(float(b), 3) for b in bias], "attempts": len(att),
+                      "success_rate": float(lifted.mean()) if len(att) else 0.0}))
+
+
+if __name__ == "__main__":
+    main()
