@@ -11,3 +11,5 @@ evaluator:
   threads: 1               # the rounds were run beside another job
 evaluate:
   candidates: both         # the rounds execute the pooled candidates' picks
+# Evaluating with the shipped evaluator: its per-type calibration on the selection's own grasps
+# (benchmarks/type_bias.py) is --set evaluate.type_bias=[0.47,0,-0.55,0,-0.92] (docs/results.md).
