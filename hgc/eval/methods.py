@@ -79,6 +79,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
         scorer: an ``EvaluatorScorer``: the first ``rank_per_object`` candidates of every object
             and source are re-ranked by its P(lift) (``hgc.eval.ranking``, ``evaluate.ranker``);
             None = the sources' own scores, pooled. rank_fallback: the unscored rest follows them.
+            type_bias: (5,) log-odds added per type to its P(lift) (``evaluate.type_bias``).
     """
     final = predictor.codec.joint_final if predictor is not None else None
 
