@@ -139,9 +139,10 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
 
 
 def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
-    """The main job trained the grasp evaluator (MLflow run, registered model); `hgc
-    train-evaluator` with one round on its own mistakes adds the executions it ran and keeps
-    a curve by round; `flows.evaluate` ranks HGC-Net's and the sampler's candidates by it."""
+    """The main job trained the grasp evaluator (MLflow run, registered model) and its evaluation
+    ranked by it; `hgc train-evaluator` with one round on its own mistakes (the round's selection
+    pools HGC-Net's and the cloud sampler's candidates) adds the executions it ran and keeps a
+    curve by round."""
     import json
 
     from mlflow.tracking import MlflowClient
@@ -165,14 +166,9 @@ def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
     assert second["executions"] > first["executions"] and second["samples"] > first["samples"]
     assert 0.0 <= second["val/sim/success_rate"] <= 1.0 and (tmp_path / "ev-round0.pt").is_file()
     assert "round" in r.stdout and "val SR" in r.stdout
-    res = tmp_path / "ranked.json"
-    r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--data-dir",
-                        str(root), "--tracking-uri", uri, "--out", str(res), "--set", "evaluate.ranker=evaluator",
-                        "--set", "evaluate.candidates=both", "--set", f"evaluate.evaluator_checkpoint={out}",
-                        *FEW], cwd=repo_root, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
-    ranked = json.loads(res.read_text())
-    assert ranked["attempts"] > 0 and ranked["evaluate"]["ranker"] == "evaluator"
+    # the main job's evaluation ranked by its own evaluator (evaluate.ranker's default)
+    evaluation = json.loads((root / "eval" / "hgc-net.json").read_text())
+    assert evaluation["evaluate"]["ranker"] == "evaluator" and evaluation["made_by"]["evaluator_sha256"]
 
 
 def check_training_run(uri: str) -> None:
