@@ -105,7 +105,6 @@ def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[st
 def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkpoint: str | None = None) -> dict:
     from hgc.model.evaluator_scorer import EvaluatorScorer, save_evaluator
     from hgc.objects import ObjectLibrary
-    from hgc.train.evaluator_data import concat_samples
     from hgc.train.evaluator_rounds import round_scene_views, run_round
 
     hand = load_hand(cfg.hand.name)
@@ -133,7 +132,7 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
                 new, figures = run_round(store, views, hand, library, select, explore, cfg, cfg.run.seed + 100 + r,
                                          crop_factor=TRAIN_CROP_FACTOR)
                 if new is not None:
-                    samples["train"] = concat_samples([samples["train"], new])
+                    samples["train"] = ExecutionSamples.concat([samples["train"], new])
                 executions += figures["picked"] + figures["explored"]
                 print(f"evaluator round {r}: {figures['picked_lifted']}/{figures['picked']} picked grasps lifted, "
                       f"{figures['explored_lifted']}/{figures['explored']} explored; "

@@ -16,3 +16,8 @@ class RowRecords:
     def select(self, index: np.ndarray):
         """The rows at ``index`` (int array or bool mask), in that order, as the same type."""
         return type(self)(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+    @classmethod
+    def concat(cls, parts: list):
+        """The rows of ``parts`` (a non-empty list of this type) one after another."""
+        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(cls)})

@@ -4,7 +4,7 @@ The selection (``hgc.eval.methods``): candidates (HGC-Net, the cloud sampler, or
 ranker -> cloud checks -> the top ``per_object`` of every object. With the evaluator as the
 ranker, the first ``per_object`` candidates of every object and source (in the source's own
 order) are scored by P(lift) (``hgc.model.evaluator_scorer``) and re-ranked by it; the rest
-are dropped.
+are dropped, or (``evaluate.rank_fallback``) follow unscored.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from hgc.grasps.grasp_set import GraspSet
 
@@ -46,17 +45,15 @@ def fit_type_bias(p: np.ndarray, lifted: np.ndarray, types: np.ndarray, num_type
         if m.sum() < MIN_TYPE_ATTEMPTS:
             continue
 
-        def loss(b, m=m, t=t):
-            q = with_type_bias(p[m], np.zeros(m.sum(), int), [b])
-            q = np.clip(q, 1e-6, 1 - 1e-6)
+        def loss(b, m=m):
+            q = np.clip(with_type_bias(p[m], np.zeros(m.sum(), int), [b]), 1e-6, 1 - 1e-6)
             return -np.mean(y[m] * np.log(q) + (~y[m]) * np.log(1 - q))
         out[t] = minimize_scalar(loss, bounds=(-5.0, 5.0), method="bounded").x
     return out
 
 
 def rank_by_evaluator(scorer, sources: list[GraspSet], points: np.ndarray, object_index: np.ndarray,
-                      per_object: int, tree: cKDTree | None = None, fallback: bool = False,
-                      type_bias=None) -> GraspSet:
+                      per_object: int, fallback: bool = False, type_bias=None) -> GraspSet:
     """The first ``per_object`` grasps of every object of each source, pooled, best P(lift)
     first; their ``scores`` become the evaluator's P(lift).
 
@@ -79,7 +76,7 @@ def rank_by_evaluator(scorer, sources: list[GraspSet], points: np.ndarray, objec
     pool = GraspSet.concat(kept)
     if len(pool) == 0:
         return pool
-    p = scorer.score(points, object_index, pool, object_index[pool.point_indices], tree=tree)
+    p = scorer.score(points, object_index, pool, object_index[pool.point_indices])
     if type_bias is not None and np.any(np.asarray(type_bias) != 0):
         p = with_type_bias(p, pool.types, type_bias)
     order = np.argsort(-p, kind="stable")

@@ -35,9 +35,7 @@ class GraspSet(RowRecords):
     def concat(cls, sets: list[GraspSet]) -> GraspSet:
         """The rows of ``sets`` one after another (an empty set for an empty list)."""
         sets = [s for s in sets if len(s)]
-        if not sets:
-            return cls.empty()
-        return cls(*(np.concatenate([getattr(s, f) for s in sets]) for f in cls.__dataclass_fields__))
+        return super().concat(sets) if sets else cls.empty()
 
     @classmethod
     def empty(cls) -> GraspSet:

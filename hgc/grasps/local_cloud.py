@@ -70,7 +70,7 @@ def _in_box(local: np.ndarray) -> np.ndarray:
 
 
 def grasp_crops(points: np.ndarray, object_index: np.ndarray, palm_poses: np.ndarray, targets: np.ndarray,
-                num_points: int, rng: np.random.Generator, tree: cKDTree | None = None) -> np.ndarray:
+                num_points: int, rng: np.random.Generator) -> np.ndarray:
     """The cloud in each grasp's hand box, in its palm frame.
 
     Args:
@@ -79,17 +79,14 @@ def grasp_crops(points: np.ndarray, object_index: np.ndarray, palm_poses: np.nda
         palm_poses: (K, 4, 4) float, palm -> world, the grasps as they would be sent.
         targets: (K,) int, the object index each grasp is meant for.
         num_points: points per crop. rng: draws the cloud's subset (``crop_cloud``), then the crops'.
-        tree: a KD-tree of ``points`` when the caller has one (used only for a cloud of at most
-            ``CROP_CLOUD_POINTS``, which is not cut).
     Returns: (K, num_points, POINT_CHANNELS) float32; a grasp whose box holds no point gets zeros.
     """
     palm_poses = np.asarray(palm_poses, dtype=float).reshape(-1, 4, 4)
     out = np.zeros((len(palm_poses), num_points, POINT_CHANNELS), dtype=np.float32)
     if len(palm_poses) == 0 or len(points) == 0:
         return out
-    cut = len(points) > CROP_CLOUD_POINTS
     points, object_index = crop_cloud(points, object_index, rng)
-    tree = cKDTree(points) if cut or tree is None else tree
+    tree = cKDTree(points)
     R, t = palm_poses[:, :3, :3], palm_poses[:, :3, 3]
     centres = t + np.einsum("kij,j->ki", R, BOX_CENTRE)
     near = tree.query_ball_point(centres, BOX_RADIUS, return_sorted=True)

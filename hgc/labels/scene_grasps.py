@@ -143,10 +143,6 @@ def scene_proposals(hand: Hand, points: np.ndarray, normals: np.ndarray, pose: n
                      source=np.full(len(c), "scene"))
 
 
-def _concat(a: Proposals, b: Proposals) -> Proposals:
-    return Proposals(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in Proposals.__dataclass_fields__))
-
-
 def choose_feasible(hand: Hand, props: Proposals, pose: np.ndarray, everything, neighbours, per_type: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Proposals that pass the FCL filter, up to ``per_type`` per type (store proposals first).
@@ -209,7 +205,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
     for i, rec in enumerate(records):
         store = read_object_grasps(root, rec.object_id)
         point_ids, points, normals = surface_points(store)
-        props = _concat(store_proposals(store, point_ids), scene_proposals(hand, points, normals, poses[i], cfg))
+        props = Proposals.concat([store_proposals(store, point_ids),
+                                  scene_proposals(hand, points, normals, poses[i], cfg)])
         others = [o for j, objs in enumerate(parts) if j != i for o in objs]
         pick, checked = choose_feasible(hand, props, poses[i], make_manager([table, *parts[i], *others]),
                                         make_manager(others), per_type, rng)

@@ -15,8 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
-from scipy.spatial import cKDTree
 
 from hgc.config import EvaluatorConfig
 from hgc.grasps.grasp_set import GraspSet
@@ -29,7 +27,6 @@ from hgc.model.predictor import resolve_device
 FORMAT = "hgc-evaluator-1"
 SHIPPED_EVALUATOR = Path(__file__).resolve().parent / "shipped" / "grasp-evaluator.pt"
 TRAINER = "flows.train_evaluator"
-SCORE_BATCH = 512  # grasps per forward pass when scoring
 SCORE_SEED = 0  # the crops' point subsets at scoring time: the same grasps always get the same score
 
 
@@ -66,29 +63,20 @@ class EvaluatorScorer:
         model, cfg, _ = load_evaluator(path)
         return cls(model, cfg, device)
 
-    @torch.inference_mode()
-    def score(self, points: np.ndarray, object_index: np.ndarray, grasps: GraspSet, targets: np.ndarray,
-              tree: cKDTree | None = None) -> np.ndarray:
+    def score(self, points: np.ndarray, object_index: np.ndarray, grasps: GraspSet, targets: np.ndarray) -> np.ndarray:
         """(K,) float P(lift) of each grasp.
 
         Args:
             points: (N, 3) float m, world, the cloud. object_index: (N,) int (-1 = table; any
                 segmentation or clustering of the cloud). grasps: K grasps, world frame.
             targets: (K,) int, the object (cluster) each grasp is meant for.
-            tree: a KD-tree of ``points`` when the caller has one.
         """
         if len(grasps) == 0:
             return np.zeros(0)
         poses = grasps.palm_poses()
         crops = grasp_crops(points, object_index, poses, targets, self.cfg.num_points,
-                            np.random.default_rng(SCORE_SEED), tree=tree)
-        glob = grasp_globals(poses, grasps.types, NUM_TYPES)
-        out = []
-        for s in range(0, len(grasps), SCORE_BATCH):
-            c = torch.from_numpy(crops[s:s + SCORE_BATCH]).to(self.device)
-            g = torch.from_numpy(glob[s:s + SCORE_BATCH]).to(self.device)
-            out.append(torch.sigmoid(self.model(c, g)).double().cpu().numpy())
-        return np.concatenate(out)
+                            np.random.default_rng(SCORE_SEED))
+        return self.model.probabilities(crops, grasp_globals(poses, grasps.types, NUM_TYPES))
 
 
 def export_evaluator(src: str | Path, dst: str | Path = SHIPPED_EVALUATOR, **provenance: Any) -> Path:

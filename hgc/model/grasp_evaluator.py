@@ -13,10 +13,13 @@ lifted = 1, every other outcome = 0 (``python -m flows.train_evaluator``).
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
 from hgc.grasps.local_cloud import POINT_CHANNELS
+
+PREDICT_BATCH = 512  # grasps per forward pass in probabilities()
 
 
 class GraspEvaluator(nn.Module):
@@ -47,3 +50,17 @@ class GraspEvaluator(nn.Module):
         x = torch.cat([crops, globals_[:, None, :].expand(B, M, self.global_channels)], dim=2)
         feat = self.points(x.transpose(1, 2)).amax(dim=2)  # (B, width)
         return self.head(torch.cat([feat, globals_], dim=1))[:, 0]
+
+    @torch.inference_mode()
+    def probabilities(self, crops: np.ndarray, globals_: np.ndarray) -> np.ndarray:
+        """(B,) float P(lift), in batches of ``PREDICT_BATCH``, on the model's device (put it in eval mode first).
+
+        Args: crops: (B, M, POINT_CHANNELS). globals_: (B, global_channels). numpy, any float dtype.
+        """
+        device = next(self.parameters()).device
+        out = [np.zeros(0)]
+        for s in range(0, len(crops), PREDICT_BATCH):
+            c = torch.from_numpy(np.asarray(crops[s:s + PREDICT_BATCH], dtype=np.float32)).to(device)
+            g = torch.from_numpy(np.asarray(globals_[s:s + PREDICT_BATCH], dtype=np.float32)).to(device)
+            out.append(torch.sigmoid(self(c, g)).double().cpu().numpy())
+        return np.concatenate(out)

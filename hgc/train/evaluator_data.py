@@ -62,7 +62,8 @@ def trial_columns(table) -> dict[str, np.ndarray]:
                          "column existed; remove <data-dir>/scenes and run `python -m flows.scenes` again")
     rows = np.flatnonzero(keep)
     pos = np.asarray([aim_p[i] for i in rows], dtype=float)
-    quat = np.asarray([table["aim_quaternion"][int(i)].as_py() for i in rows], dtype=float)
+    aim_q = table["aim_quaternion"].to_pylist()
+    quat = np.asarray([aim_q[i] for i in rows], dtype=float)
     col = {name: np.asarray(table[name].to_numpy(zero_copy_only=False))[rows]
            for name in ("scene_id", "object_index", "type", "success", "outcome")}
     col["aim"] = make_pose(quat_to_matrix(quat), pos)
@@ -83,11 +84,6 @@ def grasp_samples(view, poses: np.ndarray, targets: np.ndarray, types: np.ndarra
                             lifted=np.asarray(lifted, dtype=bool), type=np.asarray(types, dtype=int),
                             outcome=np.asarray(outcome).astype(str), scene=np.full(len(poses), view.scene_id),
                             group=np.array([f"{view.view_id}/{o}" for o in targets]))
-
-
-def concat_samples(parts: list[ExecutionSamples]) -> ExecutionSamples:
-    return ExecutionSamples(*(np.concatenate([getattr(p, f) for p in parts])
-                              for f in ExecutionSamples.__dataclass_fields__))
 
 
 def view_samples(view, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
@@ -121,4 +117,4 @@ def build_samples(store, indices, trials: dict[str, np.ndarray], num_points: int
                   f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     if not parts:
         raise ValueError("no evaluator samples: no execution of these views' scenes targets an object they show")
-    return concat_samples(parts)
+    return ExecutionSamples.concat(parts)

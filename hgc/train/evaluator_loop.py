@@ -27,7 +27,6 @@ from hgc.model.grasp_evaluator import GraspEvaluator
 from hgc.train.evaluator_data import ExecutionSamples
 from hgc.train.metrics import calibration, roc_auc, top_k_precision
 
-EVAL_BATCH = 1024  # samples per forward pass in validation
 # Training crops hold this many times evaluator.num_points points; each step sees a fresh subset.
 # Measured (issue 24): with fixed crops of num_points the validation loss rose from epoch 2 on
 # while the training loss fell 0.52 -> 0.24 in 8 epochs (each execution is 4 samples of one grasp).
@@ -42,16 +41,9 @@ class EvaluatorResult:
     seconds: float
 
 
-@torch.inference_mode()
 def predict_samples(model: GraspEvaluator, samples: ExecutionSamples) -> np.ndarray:
     """(S,) P(lift) of every sample (the model left in eval mode)."""
-    model.eval()
-    out = []
-    for s in range(0, len(samples), EVAL_BATCH):
-        c = torch.from_numpy(samples.crops[s:s + EVAL_BATCH].astype(np.float32))
-        g = torch.from_numpy(samples.globals_[s:s + EVAL_BATCH].astype(np.float32))
-        out.append(torch.sigmoid(model(c, g)).double().numpy())
-    return np.concatenate(out) if out else np.zeros(0)
+    return model.eval().probabilities(samples.crops, samples.globals_)
 
 
 def sample_metrics(probs: np.ndarray, samples: ExecutionSamples, prefix: str) -> dict[str, float]:

@@ -21,7 +21,7 @@ from collections import defaultdict
 import numpy as np
 
 from hgc.eval.protocol import evaluate_views
-from hgc.train.evaluator_data import ExecutionSamples, concat_samples, grasp_samples
+from hgc.train.evaluator_data import ExecutionSamples, grasp_samples
 
 
 def round_scene_views(store, train_indices: list[int], round_index: int, scenes_per_round: int) -> list[int]:
@@ -48,7 +48,7 @@ def attempts_to_samples(store, indices: list[int], attempts, num_points: int, se
                                    np.array([a.object_index for a in mine]), np.array([a.type for a in mine]),
                                    np.array([a.success for a in mine]), np.array([a.outcome for a in mine]),
                                    num_points, np.random.default_rng((seed, int(i)))))
-    return concat_samples(parts) if parts else None
+    return ExecutionSamples.concat(parts) if parts else None
 
 
 def run_round(store, indices: list[int], hand, library, select, explore, cfg, seed: int,

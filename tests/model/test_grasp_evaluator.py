@@ -57,7 +57,7 @@ def test_rank_by_evaluator_orders_by_its_probability_and_caps_per_object():
     from hgc.eval.ranking import rank_by_evaluator
 
     class ByHeight:  # a stand-in scorer with a known answer: higher palms score higher
-        def score(self, points, object_index, grasps, targets, tree=None):
+        def score(self, points, object_index, grasps, targets):
             assert np.array_equal(targets, object_index[grasps.point_indices])
             return 1 / (1 + np.exp(-grasps.positions[:, 2]))
 
@@ -75,7 +75,7 @@ def test_rank_fallback_appends_the_unscored_rest_of_each_object():
     from hgc.eval.ranking import rank_by_evaluator
 
     class Flat:
-        def score(self, points, object_index, grasps, targets, tree=None):
+        def score(self, points, object_index, grasps, targets):
             return np.full(len(grasps), 0.7)
 
     k = 5
