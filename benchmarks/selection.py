@@ -23,10 +23,9 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hgc.config import load_config  # noqa: E402
-from hgc.eval.methods import hgc_method_from_config  # noqa: E402
+from hgc.eval.methods import evaluation_predictor, evaluation_scorer, hgc_method_from_config  # noqa: E402
 from hgc.hand import load_hand  # noqa: E402
 from hgc.io.scenes import stored_views  # noqa: E402
-from hgc.model import GraspPredictor  # noqa: E402
 
 
 def main() -> None:
@@ -42,16 +41,7 @@ def main() -> None:
     cfg = load_config(a.config, a.overrides)
     ev = cfg.evaluate
     hand = load_hand(cfg.hand.name)
-    predictor = None
-    if ev.candidates != "sampler":
-        predictor = GraspPredictor.from_checkpoint(a.checkpoint, device="cpu", min_score=ev.min_score,
-                                                   max_candidates=ev.max_candidates, top_bins=ev.top_bins)
-    scorer = None
-    if ev.ranker == "evaluator":
-        from hgc.model.evaluator_scorer import EvaluatorScorer
-
-        scorer = EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None)
-    propose = hgc_method_from_config(predictor, hand, cfg, scorer)
+    propose = hgc_method_from_config(evaluation_predictor(a.checkpoint, ev), hand, cfg, evaluation_scorer(ev))
     store, indices = stored_views(a.data_dir, "test")
     views = [store.view(i) for i in indices[:a.views]]
     propose(views[0])  # warm-up

@@ -21,13 +21,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hgc.config import load_config  # noqa: E402
-from hgc.eval.methods import hgc_method_from_config  # noqa: E402
+from hgc.eval.methods import evaluation_predictor, evaluation_scorer, hgc_method_from_config  # noqa: E402
 from hgc.eval.protocol import evaluate_views  # noqa: E402
 from hgc.eval.ranking import fit_type_bias  # noqa: E402
 from hgc.hand import load_hand  # noqa: E402
 from hgc.io import SceneStore  # noqa: E402
-from hgc.model import GraspPredictor  # noqa: E402
-from hgc.model.evaluator_scorer import EvaluatorScorer  # noqa: E402
 from hgc.objects import ObjectLibrary  # noqa: E402
 from hgc.train.loop import split_views  # noqa: E402
 
@@ -42,14 +40,11 @@ def main() -> None:
     cfg = load_config(a.config, [*a.overrides, "evaluate.ranker=evaluator", "evaluate.type_bias=[0, 0, 0, 0, 0]"])
     ev = cfg.evaluate
     hand = load_hand(cfg.hand.name)
-    predictor = GraspPredictor.from_checkpoint(a.checkpoint, device="cpu", min_score=ev.min_score,
-                                               max_candidates=ev.max_candidates, top_bins=ev.top_bins)
-    scorer = EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None)
+    select = hgc_method_from_config(evaluation_predictor(a.checkpoint, ev), hand, cfg, evaluation_scorer(ev))
     store = SceneStore(a.data_dir, "train")
     _, val = split_views(store, cfg.evaluator.val_scenes)
-    result = evaluate_views(store, val, hand, ObjectLibrary(a.data_dir), hgc_method_from_config(predictor, hand, cfg,
-                                                                                                scorer),
-                            cfg.scenes.table_half_extent, per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
+    result = evaluate_views(store, val, hand, ObjectLibrary(a.data_dir), select, cfg.scenes.table_half_extent,
+                            per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
     att = [x for x in result["attempts"] if x.score > 0]  # the fallback's unscored grasps carry score 0
     prob = np.array([x.score for x in att])
     lifted = np.array([x.success for x in att])

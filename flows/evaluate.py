@@ -113,16 +113,8 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
     hand = load_hand(cfg.hand.name)
     ev = cfg.evaluate
     if method == "hgc":
-        from hgc.model import GraspPredictor
-
-        predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
-                                                   max_candidates=ev.max_candidates, top_bins=ev.top_bins)
-        scorer = None
-        if ev.ranker == "evaluator":
-            from hgc.model.evaluator_scorer import EvaluatorScorer
-
-            scorer = EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None, device=cfg.train.device)
-        return methods.hgc_method_from_config(predictor, hand, cfg, scorer)
+        return methods.hgc_method_from_config(methods.evaluation_predictor(checkpoint, ev, cfg.train.device), hand,
+                                              cfg, methods.evaluation_scorer(ev, cfg.train.device))
     if method == "graspit":
         from hgc.eval.graspit import graspit_method
 

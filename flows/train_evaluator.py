@@ -13,6 +13,7 @@ top-2 precision per (view, object) pair, per type.
 
 from __future__ import annotations
 
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -72,22 +73,21 @@ def per_type_metrics(probs, samples: ExecutionSamples, type_names: list[str], pr
     return out
 
 
-def selection_methods(cfg: Config, hand, scorer, checkpoint: str | None):
-    """(select, explore): the evaluation's selection ranked by ``scorer`` (candidates as
-    ``evaluate.candidates``, HGC-Net from ``checkpoint``), and the exploration: the cloud
-    sampler's candidates in random order, after the same checks."""
-    from hgc.eval.methods import hgc_method_from_config
-    from hgc.model import GraspPredictor
+def selection(cfg: Config, hand, predictor, evaluator: str | Path):
+    """The evaluation's selection (candidates as ``evaluate.candidates``, HGC-Net's from
+    ``predictor``) ranked by the evaluator at ``evaluator``."""
+    from hgc.eval.methods import evaluation_scorer, hgc_method_from_config
 
-    ev = cfg.evaluate
-    predictor = None
-    if ev.candidates != "sampler":
-        predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device, min_score=ev.min_score,
-                                                   max_candidates=ev.max_candidates, top_bins=ev.top_bins)
-    select = hgc_method_from_config(predictor, hand, cfg.replace(evaluate=ev.replace(ranker="evaluator")), scorer)
-    explore = hgc_method_from_config(None, hand, cfg.replace(evaluate=ev.replace(ranker="score",
-                                                                                 candidates="sampler")))
-    return select, explore
+    cfg = cfg.replace(evaluate=cfg.evaluate.replace(ranker="evaluator", evaluator_checkpoint=str(evaluator)))
+    return hgc_method_from_config(predictor, hand, cfg, evaluation_scorer(cfg.evaluate))
+
+
+def exploration(cfg: Config, hand):
+    """The cloud sampler's candidates in random order, after the selection's checks."""
+    from hgc.eval.methods import hgc_method_from_config
+
+    return hgc_method_from_config(None, hand, cfg.replace(evaluate=cfg.evaluate.replace(ranker="score",
+                                                                                         candidates="sampler")))
 
 
 def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[str, float]:
@@ -103,7 +103,8 @@ def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[st
 
 
 def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkpoint: str | None = None) -> dict:
-    from hgc.model.evaluator_scorer import EvaluatorScorer, save_evaluator
+    from hgc.eval.methods import evaluation_predictor
+    from hgc.model.evaluator_scorer import save_evaluator
     from hgc.objects import ObjectLibrary
     from hgc.train.evaluator_rounds import round_scene_views, run_round
 
@@ -124,10 +125,11 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
         trial_scenes = trial_columns(read_scene_trials(data_dir, "train"))["scene_id"]
         executions = int(sum(sc not in val_scene_ids for sc in trial_scenes))  # the scenes stage's, in train scenes
         result = None
+        predictor = evaluation_predictor(checkpoint, cfg.evaluate, cfg.train.device) if ec.rounds else None
+        explore = exploration(cfg, hand)
         for r in range(ec.rounds + 1):
             if r > 0:  # the current evaluator's selection on training scenes, executed, added
-                scorer = EvaluatorScorer.from_checkpoint(out)
-                select, explore = selection_methods(cfg, hand, scorer, checkpoint)
+                select = selection(cfg, hand, predictor, out)
                 views = round_scene_views(store, train_idx, r, ec.round_scenes)
                 new, figures = run_round(store, views, hand, library, select, explore, cfg, cfg.run.seed + 100 + r,
                                          crop_factor=TRAIN_CROP_FACTOR)
@@ -143,13 +145,10 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
                                      log=lambda m, e, s0=step0: tracker.log_metrics(m, step=s0 + e), progress=True)
             row = {"round": r, "samples": len(samples["train"]), "executions": executions, **result.best_metrics}
             if ec.rounds and ec.round_validation and val_idx:
-                select, _ = selection_methods(cfg, hand, EvaluatorScorer.from_checkpoint(out), checkpoint)
-                row.update(validation_sr(cfg, store, val_idx, hand, library, select))
+                row.update(validation_sr(cfg, store, val_idx, hand, library, selection(cfg, hand, predictor, out)))
             tracker.log_metrics({f"round/{k}": float(v) for k, v in row.items() if k != "round"}, step=r)
             rounds.append(row)
             if ec.rounds:
-                import shutil
-
                 shutil.copyfile(out, Path(out).with_name(f"{Path(out).stem}-round{r}{Path(out).suffix}"))
         model, _, _ = load_evaluator(out)
         test: dict[str, float] = {}

@@ -133,6 +133,28 @@ def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None):
                       rank_fallback=ev.rank_fallback, type_bias=ev.type_bias)
 
 
+def evaluation_predictor(checkpoint, ev, device: str = "cpu"):
+    """HGC-Net of ``checkpoint`` (None = the shipped one) with the evaluation's decoding
+    (``evaluate.min_score`` / ``max_candidates`` / ``top_bins``); None when ``evaluate.candidates``
+    is sampler (the network proposes nothing)."""
+    if ev.candidates == "sampler":
+        return None
+    from hgc.model import GraspPredictor
+
+    return GraspPredictor.from_checkpoint(checkpoint, device=device, min_score=ev.min_score,
+                                          max_candidates=ev.max_candidates, top_bins=ev.top_bins)
+
+
+def evaluation_scorer(ev, device: str = "cpu"):
+    """The grasp evaluator of ``evaluate.evaluator_checkpoint`` ("" = the shipped one) when
+    ``evaluate.ranker`` is evaluator, else None."""
+    if ev.ranker != "evaluator":
+        return None
+    from hgc.model.evaluator_scorer import EvaluatorScorer
+
+    return EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None, device=device)
+
+
 def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):
     """view -> the cloud sampler's candidates (``hgc.grasps.cloud_sampler``), drawn from
     ``make_rng(seed, "cloud-sampler", view_id)``: the same view always gets the same ones."""
