@@ -41,7 +41,7 @@ from prefect import flow, task
 
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
-from flows.serve import with_served
+from flows.served import with_served
 from hgc.config import Config
 from hgc.eval.benchmark import BENCHMARKS_DIR
 from hgc.eval.protocol import MODES, evaluate_views, summarize

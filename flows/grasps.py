@@ -19,7 +19,7 @@ from prefect.artifacts import create_markdown_artifact
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.runners import placement, task_runner, unit_workers
-from flows.serve import with_served
+from flows.served import with_served
 from hgc import parallel
 from hgc.config import Config
 from hgc.grasps.summary import format_table, markdown_table, success_table

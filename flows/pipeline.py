@@ -31,7 +31,7 @@ from flows.grasps import grasps_flow
 from flows.objects import objects_flow
 from flows.runners import stage_runners
 from flows.scenes import scenes_flow
-from flows.serve import with_served
+from flows.served import with_served
 from flows.train import MODELS_DIR, default_out, train_flow
 from flows.train_evaluator import default_out as evaluator_out
 from flows.train_evaluator import train_evaluator_flow

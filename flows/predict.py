@@ -39,7 +39,7 @@ import numpy as np
 from prefect import flow
 
 from flows.cli import StageArgs, make_parser, run_main
-from flows.serve import with_served
+from flows.served import with_served
 from hgc.config import Config
 
 TEMPORARY_API = False  # the command line predicts without Prefect (predict_flow is for deployments)

@@ -17,7 +17,7 @@ from prefect import flow, get_run_logger, task
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
 from flows.runners import placement, task_runner, unit_workers
-from flows.serve import with_served
+from flows.served import with_served
 from hgc import parallel
 from hgc.config import Config
 from hgc.hand import load_hand

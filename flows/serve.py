@@ -30,8 +30,8 @@ import urllib.request
 from pathlib import Path
 
 from flows.cli import StageArgs, make_parser, run_main
+from flows.served import SERVED_CONFIG_ENV
 
-SERVED_CONFIG_ENV = "HGC_SERVED_CONFIG"  # the served config (JSON) for the flow runs this process starts
 TEMPORARY_API = False  # serves on a long-lived server of its own (ensure_server), not a temporary one
 DEFAULT_PORT = 4200  # Prefect's own default
 SERVER_START_TIMEOUT_S = 180  # a first start migrates the server's database (about 20 s here)
@@ -163,37 +163,6 @@ def main(args: StageArgs) -> None:
             stop_server(api)
             if before != api:
                 _profile_api(before)
-
-
-def with_served(cfg):
-    """A run's config (a ``Config`` or one section of it) on top of the served one.
-
-    ``prefect deployment run ... --param cfg='{"train": {"epochs": 3}}'`` replaces the whole
-    ``cfg`` parameter, and pydantic fills what it does not name with the built-in defaults.
-    Every flow calls this first: the settings the run named (pydantic's ``exclude_unset``) go
-    over the config ``flows.serve`` serves (``SERVED_CONFIG_ENV``), so the rest stays as served.
-    Outside a served run (no such variable) ``cfg`` is returned as it is.
-    """
-    import json
-
-    from hgc.config import Config, config_from_dict, section_name
-
-    served = os.environ.get(SERVED_CONFIG_ENV)
-    if not served:
-        return cfg
-    base = json.loads(served)
-    given = cfg.model_dump(mode="json", exclude_unset=True)
-    if isinstance(cfg, Config):
-        return config_from_dict(_deep_merge(base, given))
-    section = section_name(type(cfg))
-    return getattr(config_from_dict({**base, section: _deep_merge(base[section], given)}), section)
-
-
-def _deep_merge(base: dict, top: dict) -> dict:
-    out = dict(base)
-    for k, v in top.items():
-        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 def _interrupt(signum, frame) -> None:

@@ -18,7 +18,7 @@ from prefect import flow, task
 
 from flows import storage
 from flows.cli import StageArgs, make_parser, run_main
-from flows.serve import with_served
+from flows.served import with_served
 from hgc.config import Config
 from hgc.grasps.encoding import GraspCodec
 from hgc.hand import load_hand

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hgc.geometry import make_pose, quat_to_matrix
-from hgc.sim.camera import Intrinsics
+from hgc.geometry.pinhole import Intrinsics
 
 PNG_DEPTH_SCALE = 0.001  # m per unit of a 16-bit PNG depth image, unless told (millimetres)
 NPY_DEPTH_SCALE = 1.0  # m per unit of a .npy depth image, unless told (metres)

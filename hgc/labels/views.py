@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from hgc.config import Config, ScenesConfig
+from hgc.geometry.pinhole import Intrinsics
 from hgc.grasps.synthesis import object_finished
 from hgc.hand import Hand
 from hgc.io.scene_trials import scene_trials_table, write_scene_trials
@@ -24,7 +25,6 @@ from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
 from hgc.sim.camera import (
     DepthRenderer,
-    Intrinsics,
     add_depth_noise,
     crop_region,
     crop_workspace,

@@ -16,9 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 from hgc.config import ScenesConfig
+from hgc.geometry.pinhole import Intrinsics
 from hgc.grasps.grasp_set import GraspSet
 from hgc.io.camera_input import CameraInputError, check_depth, check_pose
-from hgc.sim.camera import Intrinsics, crop_region, crop_workspace, depth_to_points, sample_points
+from hgc.sim.camera import crop_region, crop_workspace, depth_to_points, sample_points
 
 MIN_CLOUD = 256  # points left after the crop below which the view is refused (too little seen)
 

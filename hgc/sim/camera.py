@@ -28,11 +28,11 @@ from __future__ import annotations
 import threading
 import warnings
 from collections.abc import Iterable
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from hgc.geometry.pinhole import Intrinsics
 from hgc.sim.raycast import geomgroup_mask, raycast_depth
 
 BACKENDS = ("auto", "gl", "raycast")
@@ -43,31 +43,6 @@ INTRINSICS_TOL = 1e-9  # px, how far fx may differ from fy for the GL backend (s
 
 _gl_state = {"ok": None, "warned": False}  # auto backend: None = untried, then True / False
 _gl_lock = threading.Lock()
-
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics of an image ``width`` x ``height`` px; focal lengths and centre in px."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    @classmethod
-    def from_fovy(cls, width: int, height: int, fovy_deg: float) -> Intrinsics:
-        """Square pixels, centred principal point, vertical field of view ``fovy_deg`` (MuJoCo's fovy)."""
-        if not 0.0 < fovy_deg < 180.0:
-            raise ValueError(f"fovy: {fovy_deg} deg is outside (0, 180); see scenes.fovy")
-        f = 0.5 * height / np.tan(np.deg2rad(fovy_deg) / 2.0)
-        return cls(int(width), int(height), float(f), float(f), (width - 1) / 2.0, (height - 1) / 2.0)
-
-    @property
-    def matrix(self) -> np.ndarray:
-        """(3, 3) float64 camera matrix K."""
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
 
 # --------------------------------------------------------------------------- poses

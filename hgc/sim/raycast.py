@@ -12,13 +12,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover
-    from hgc.sim.camera import Intrinsics
+from hgc.geometry.pinhole import Intrinsics
 
 NUM_GEOM_GROUPS = 6  # mjNGROUP: geom groups 0..5 exist in MuJoCo
 MAX_RANGE = 100.0  # m, geoms farther than this from the camera are not seen (far beyond any scene)

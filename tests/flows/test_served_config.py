@@ -2,7 +2,7 @@
 
 import json
 
-from flows.serve import SERVED_CONFIG_ENV, with_served
+from flows.served import SERVED_CONFIG_ENV, with_served
 from hgc.config import Config, ObjectsConfig, load_config
 
 

@@ -10,9 +10,10 @@ from PIL import Image
 
 from hgc.config import load_config
 from hgc.geometry import matrix_to_quat
+from hgc.geometry.pinhole import Intrinsics
 from hgc.io.camera_input import CameraInputError, check_pose, parse_intrinsics, read_camera_pose, read_depth
 from hgc.model.from_depth import cloud_from_depth
-from hgc.sim.camera import Intrinsics, look_at, render_depth
+from hgc.sim.camera import look_at, render_depth
 
 BOX_HALF = np.array([0.05, 0.04, 0.03])  # m, a box resting on the table top (z = 0)
 BOX_CENTRE = np.array([0.03, -0.02, 0.03])

@@ -6,11 +6,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from hgc.geometry.pinhole import Intrinsics
 from hgc.rng import make_rng
 from hgc.sim import camera as cam
 from hgc.sim.camera import (
     DepthRenderer,
-    Intrinsics,
     add_depth_noise,
     crop_region,
     crop_workspace,
