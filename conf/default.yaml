@@ -113,6 +113,9 @@ evaluate:
   rank_per_object: 48      # candidates per object and source the evaluator scores
   type_bias: [0.0, 0.0, 0.0, 0.0, 0.0]  # per-type log-odds on the evaluator's P(lift) (benchmarks/type_bias.py)
   rank_fallback: true      # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
+  segmentation: simulator  # objects for the per-object choice: simulator (stored) or clusters (from the cloud: plane + DBSCAN)
+  table_distance: 0.006    # m above the fitted table plane that is still table (clusters)
+  cluster_radius: 0.006    # m, DBSCAN neighbourhood (clusters)
   sampler_per_object: 96   # cloud-sampler candidates per seen object
   graspit_proposals: 360   # per scene (paper: 360)
   graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)

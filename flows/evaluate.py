@@ -182,6 +182,9 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
     else:
         labelled_by_request = None
     method_propose = memoized(make_method(cfg, method, checkpoint, library, seed))
+    from hgc.eval.methods import view_segmenter
+
+    segment = view_segmenter(cfg.evaluate, cfg.run.seed)  # None: the stored segmentation
     pictured = {store.view(i).view_id: i for i in indices[:cfg.evaluate.pictures]}
     shown: dict[int, object] = {}  # view index -> the grasps proposed (and executed) there
 
@@ -195,7 +198,8 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
     for mode, friction in protocols:
         print(f"protocol {protocol_name(mode, friction)}", flush=True)
         result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
-                                per_object=cfg.evaluate.per_object, mode=mode, friction=friction, log=print)
+                                per_object=cfg.evaluate.per_object, mode=mode, friction=friction, log=print,
+                                segment=segment)
         if first is None:
             first = result
         else:  # proposed once, in the first protocol: that is the method's time
@@ -317,6 +321,10 @@ def table(out: dict) -> str:
                      f"{_num(row['interpenetration_cm3']):>9} {_num(row['penetration_mm']):>8} "
                      f"{_num(row['epsilon'], '.3f'):>8}")
     lines.append("  outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(out["outcomes"].items())))
+    seg = out.get("segmentation")
+    if seg:
+        lines.append(f"  clusters (evaluate.segmentation): {seg['clusters']} for {seg['objects']} seen view-objects; "
+                     f"exact {seg['exact']}, merged {seg['merged']}, split {seg['split']}, missed {seg['missed']}")
     return "\n".join(lines)
 
 

@@ -78,53 +78,107 @@ def _view(text: str) -> tuple[str, int]:
     return split, int(index)
 
 
-def grasp_rows(grasps, type_names: list[str], free: np.ndarray, cloud: np.ndarray) -> list[dict]:
-    """One JSON row per grasp, best first (``point``: the cloud point it was predicted at)."""
-    return [{"rank": k + 1, "score": float(grasps.scores[k]), "type": int(grasps.types[k]),
-             "type_name": type_names[int(grasps.types[k])], "point": cloud[int(grasps.point_indices[k])].tolist(),
-             "position": grasps.positions[k].tolist(),
-             "quaternion_wxyz": grasps.quaternions[k].tolist(), "joints": grasps.joints[k].tolist(),
-             "pregrasp_free": bool(free[k]) if k < len(free) else None} for k in range(len(grasps))]
+def grasp_rows(grasps, type_names: list[str], labels: np.ndarray, cloud: np.ndarray, passed: bool,
+               failed: list[str] | None = None) -> list[dict]:
+    """One JSON row per grasp, in the given order (``point``: the cloud point it was predicted at,
+    ``cluster``: that point's cluster or object label, -1 = none)."""
+    rows = []
+    for k in range(len(grasps)):
+        n = int(grasps.point_indices[k])
+        row = {"score": float(grasps.scores[k]), "type": int(grasps.types[k]),
+               "type_name": type_names[int(grasps.types[k])], "cluster": int(labels[n]), "passed": passed,
+               "point": cloud[n].tolist(), "position": grasps.positions[k].tolist(),
+               "quaternion_wxyz": grasps.quaternions[k].tolist(), "joints": grasps.joints[k].tolist()}
+        if failed is not None:
+            row["failed_check"] = failed[k]
+        rows.append(row)
+    return rows
+
+
+def cluster_rows(labels: np.ndarray, cloud: np.ndarray, ranked: list[dict]) -> list[dict]:
+    """One JSON row per cluster (object label >= 0): its points, centre (m, table frame) and the
+    ranks of its grasps that passed the checks (empty: none passed)."""
+    out = []
+    for c in np.unique(labels[labels >= 0]):
+        mine = cloud[labels == c]
+        out.append({"cluster": int(c), "points": int(len(mine)), "centre": mine.mean(0).round(4).tolist(),
+                    "ranks": [r["rank"] for r in ranked if r["cluster"] == c]})
+    return out
+
+
+def cloud_labels(cfg: Config, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
+                 segmentation: str | Path | None, seed: int) -> tuple[np.ndarray, str]:
+    """((N,) int64 object label per cloud point, -1 = none; where the labels came from): the
+    given segmentation image's ids (minus 1: its 0 = no object), or clusters found from the cloud."""
+    if segmentation:
+        from hgc.io.camera_input import read_segmentation
+
+        return read_segmentation(segmentation, shape).ravel()[pixels] - 1, f"given: {segmentation}"
+    from hgc.geometry.segmentation import segment_objects
+
+    ev = cfg.evaluate
+    return (segment_objects(cloud, ev.table_distance, ev.cluster_radius, seed=seed),
+            "clusters (hgc.geometry.segmentation: table plane by RANSAC, DBSCAN above it)")
 
 
 def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: str | Path, out: str | Path = OUT_DIR,
                   depth_scale: float | None = None, checkpoint: str | None = None, top: int = TOP, seed: int = 0,
-                  centre: tuple[float, float] = (0.0, 0.0)) -> dict:
-    """Predict grasps for one depth image file and write them into ``out``; returns the JSON written.
+                  centre: tuple[float, float] = (0.0, 0.0), segmentation: str | Path | None = None) -> dict:
+    """Select grasps for one depth image as the evaluation would and write them into ``out``;
+    returns the JSON written.
+
+    The objects are the clusters found in the cloud, or the labels of ``segmentation`` (an
+    image of object ids, 0 = none). The selection is ``flows.evaluate``'s
+    (``hgc.eval.cloud_selection``, the ``evaluate`` section): the ranked grasps are those that
+    passed the cloud checks, the best ``evaluate.per_object`` per object; those a check refused
+    are listed apart (``rejected``) with the check they failed.
 
     Args: intrinsics: "fx,fy,cx,cy" (px). camera_pose: a JSON file (``hgc.io.camera_input``).
-        top: grasps checked, printed and drawn (all are written). centre: (2,) m, the crop's centre.
+        top: ranked grasps printed and drawn (all are written). centre: (2,) m, the crop's centre.
     """
     from flows.evaluate import write_results
+    from hgc.eval.cloud_selection import CloudView, select_on_cloud
     from hgc.eval.export import grasp_triples
+    from hgc.eval.methods import evaluation_predictor, evaluation_scorer
     from hgc.eval.pictures import cloud_grasps_figure
-    from hgc.grasps.cloud_check import pregrasp_free
     from hgc.hand import load_hand
     from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth
-    from hgc.model import GraspPredictor
-    from hgc.model.from_depth import predict_from_depth
+    from hgc.model.from_depth import cloud_with_pixels
 
     image = read_depth(depth, depth_scale)
     intr = parse_intrinsics(intrinsics, image.shape[1], image.shape[0])
     pose = read_camera_pose(camera_pose)
-    predictor = GraspPredictor.from_checkpoint(checkpoint, device=cfg.train.device)
-    grasps, cloud = predict_from_depth(predictor, image, intr, pose, cfg.scenes, seed, centre)
+    cloud, pixels = cloud_with_pixels(image, intr, pose, cfg.scenes, seed, centre)
+    labels, source = cloud_labels(cfg, cloud, pixels, image.shape, segmentation, seed)
+    ev, device = cfg.evaluate, cfg.train.device
     hand = load_hand(cfg.hand.name)
-    best = grasps.select(np.arange(min(top, len(grasps))))
-    free = pregrasp_free(hand, best, cloud.astype(float), cfg.evaluate.pregrasp_clearance)
+    predictor, scorer = evaluation_predictor(checkpoint, ev, device), evaluation_scorer(ev, device)
+    chosen = select_on_cloud(CloudView(cloud, labels, pose, f"predict-{seed}"), predictor, scorer, hand, cfg)
+    ranked_set, refused = chosen.passed, chosen.refused
+    ranked = grasp_rows(ranked_set, hand.type_names, labels, cloud, True)
+    for k, row in enumerate(ranked):
+        row["rank"] = k + 1
+    rejected = grasp_rows(refused, hand.type_names, labels, cloud, False,
+                          [chosen.failed[k] for k in sorted(chosen.failed)])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    k = len(grasps)
-    triples = grasp_triples(hand, grasps.palm_poses(), grasps.joints, grasps.types,
+    k = len(ranked_set)
+    triples = grasp_triples(hand, ranked_set.palm_poses(), ranked_set.joints, ranked_set.types,
                             np.broadcast_to(np.eye(4), (k, 4, 4))) if k else {}
     npz = out / "grasps.npz"
-    np.savez_compressed(npz, **triples, type=grasps.types, score=grasps.scores,
+    np.savez_compressed(npz, **triples, type=ranked_set.types, score=ranked_set.scores,
+                        cluster=labels[ranked_set.point_indices], cloud=cloud, cloud_cluster=labels,
                         joint_names=np.array(hand.joint_names, dtype=str))
+    best = ranked_set.select(np.arange(min(top, k)))
     picture = cloud_grasps_figure(cloud, best, hand, out / "grasps.png", max_grasps=top, camera_pose=pose)
     result = {"depth": str(depth), "intrinsics": intrinsics, "camera_pose": str(camera_pose),
-              "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "grasps_total": k,
+              "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "objects": source,
+              "ranker": ev.ranker,
+              "checks": {"pregrasp": ev.pregrasp_check, "sweep": ev.pregrasp_check and ev.sweep_check},
+              "per_object": ev.per_object, "candidates_total": len(chosen.candidates), "grasps_total": k,
               "frame": "table (camera_pose's target frame), m, quaternions w x y z", "triples": str(npz),
-              "picture": str(picture), "grasps": grasp_rows(grasps, hand.type_names, free, cloud)}
+              "picture": str(picture), "clusters": cluster_rows(labels, cloud, ranked), "grasps": ranked,
+              "rejected": rejected}
     write_results(result, out / "grasps.json")
     return result
 
@@ -132,22 +186,34 @@ def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: 
 @flow(name="hgc-predict")
 def predict_flow(cfg: Config, depth: str, intrinsics: str, camera_pose: str, out: str = OUT_DIR,
                  depth_scale: float | None = None, checkpoint: str | None = None, top: int = TOP,
-                 seed: int = 0, centre: list[float] | None = None) -> dict:
+                 seed: int = 0, centre: list[float] | None = None, segmentation: str | None = None) -> dict:
     """:func:`predict_depth` as a Prefect flow (a deployment of ``flows.serve``)."""
     cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     return predict_depth(cfg, depth, intrinsics, camera_pose, out, depth_scale, checkpoint, top, seed,
-                         tuple(centre) if centre else (0.0, 0.0))
+                         tuple(centre) if centre else (0.0, 0.0), segmentation)
 
 
 def table(result: dict, top: int) -> str:
+    """The best ``top`` ranked grasps, grouped by cluster (best cluster first), and what was refused."""
     rows = result["grasps"][:top]
-    lines = [f"{result['grasps_total']} grasps from {result['points']} points; the best {len(rows)} "
-             f"(table frame, m):",
-             f"  {'rank':>4} {'score':>6} {'type':<20} {'x':>7} {'y':>7} {'z':>7}  pre-grasp free"]
-    for r in rows:
-        x, y, z = r["position"]
-        lines.append(f"  {r['rank']:>4} {r['score']:>6.3f} {r['type_name']:<20} {x:>7.3f} {y:>7.3f} {z:>7.3f}  "
-                     f"{'yes' if r['pregrasp_free'] else 'no'}")
+    lines = [f"{result['candidates_total']} candidates from {result['points']} points, objects: {result['objects']}; "
+             f"{result['grasps_total']} passed the checks (the best {result['per_object']} per object, ranked by "
+             f"{result['ranker']}), the best {len(rows)} (table frame, m):",
+             f"  {'cluster':>7} {'rank':>4} {'score':>6} {'type':<20} {'x':>7} {'y':>7} {'z':>7}"]
+    for c in dict.fromkeys(r["cluster"] for r in rows):
+        for r in (r for r in rows if r["cluster"] == c):
+            x, y, z = r["position"]
+            lines.append(f"  {c:>7} {r['rank']:>4} {r['score']:>6.3f} {r['type_name']:<20} "
+                         f"{x:>7.3f} {y:>7.3f} {z:>7.3f}")
+    empty = [c["cluster"] for c in result["clusters"] if not c["ranks"]]
+    if empty:
+        lines.append(f"  clusters without a grasp that passed: {', '.join(map(str, empty))}")
+    failed = {}
+    for r in result["rejected"]:
+        failed[r["failed_check"]] = failed.get(r["failed_check"], 0) + 1
+    if failed:
+        lines.append("  refused by the checks (listed apart in grasps.json, 'rejected'): "
+                     + ", ".join(f"{n} {check}" for check, n in sorted(failed.items())))
     lines.append(f"written: {Path(result['picture']).parent}/grasps.json, grasps.npz, grasps.png")
     return "\n".join(lines)
 
@@ -179,7 +245,7 @@ def main(args: StageArgs) -> None:
     elif not (depth and intrinsics and pose):
         raise ValueError("give --depth, --intrinsics and --camera-pose (or --from-view SPLIT:INDEX)")
     result = predict_depth(args.config, depth, intrinsics, pose, x.out, x.depth_scale, checkpoint,
-                           x.top, x.seed, _centre(x.workspace_centre))
+                           x.top, x.seed, _centre(x.workspace_centre), x.segmentation)
     print(table(result, x.top))
 
 
@@ -196,7 +262,10 @@ def build_parser():
     p.add_argument("--out", default=OUT_DIR, help=f"folder for grasps.json, grasps.npz, grasps.png (default {OUT_DIR})")
     p.add_argument("--top", type=int, default=TOP, help=f"grasps printed, checked and drawn (default {TOP})")
     p.add_argument("--workspace-centre", default=None, help="x,y (m, table frame) of the 45 x 45 cm crop (default 0,0)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the point sampling")
+    p.add_argument("--segmentation", default=None,
+                   help="object ids per pixel of the depth image (.png 8/16-bit or .npy, 0 = no object); "
+                        "default: clusters found in the cloud")
+    p.add_argument("--seed", type=int, default=0, help="seed of the point sampling, the plane fit and the sampler")
     p.add_argument("--from-view", default=None, metavar="SPLIT:INDEX",
                    help="render this stored view of --data-dir as depth files into --out, then predict on them")
     return p

@@ -81,6 +81,13 @@ class EvaluateConfig(_Section):
     # on the grasps a selection really sent, fitted on held-out train scenes
     # (benchmarks/type_bias.py; hgc.eval.ranking.fit_type_bias). 0 = the evaluator as trained.
     type_bias: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    # Which points make an object for the per-object choice, the sweep check and the evaluator's
+    # target flag (issue 25): "simulator" (the views' stored segmentation) or "clusters" (found
+    # from the cloud alone, as a robot must: hgc.geometry.segmentation, the table plane by RANSAC,
+    # then DBSCAN); a cluster stands for an object and gets its own top per_object.
+    segmentation: Literal["simulator", "clusters"] = "simulator"
+    table_distance: float = 0.006  # m above the fitted table plane below which a point is the table (clusters)
+    cluster_radius: float = 0.006  # m, DBSCAN's neighbourhood (clusters; hgc.geometry.segmentation.CLUSTER_RADIUS)
     sampler_per_object: int = 96  # candidates the cloud sampler draws per seen object
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360
@@ -109,6 +116,8 @@ class EvaluateConfig(_Section):
         _require(self.graspit_proposals >= 1, "evaluate.graspit_proposals", "must be >= 1")
         _require(self.clearing_scenes >= 1, "evaluate.clearing_scenes", "must be >= 1")
         _require(self.rank_per_object >= 1, "evaluate.rank_per_object", "must be >= 1")
+        _require(0.001 <= self.table_distance <= 0.05, "evaluate.table_distance", "must be in [0.001, 0.05] m")
+        _require(0.002 <= self.cluster_radius <= 0.05, "evaluate.cluster_radius", "must be in [0.002, 0.05] m")
         _require(self.sampler_per_object >= 1, "evaluate.sampler_per_object", "must be >= 1")
         _require(self.pictures >= 0, "evaluate.pictures", "must be >= 0")
         _require(len(self.clearing_counts) >= 1 and min(self.clearing_counts) >= 1, "evaluate.clearing_counts",

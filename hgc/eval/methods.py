@@ -25,6 +25,29 @@ RANDOM_DEPTH = 0.03  # m, closing point beyond the chosen point (the labels' med
 RANDOM_PER_OBJECT = 8  # random proposals drawn per visible object
 
 
+def check_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_index: np.ndarray,
+                     per_object: int, clearance: float, sweep: bool = False,
+                     sweep_clearance: float = 0.0) -> tuple[list[tuple[int, int]], dict[int, str]]:
+    """The cloud checks of :func:`checked_per_object`, with what they found: ((object, row) of
+    the best ``per_object`` passing grasps of every object, in rank order; row -> the check
+    it failed, "pregrasp" or "sweep", for every grasp checked and refused).
+
+    Args: as :func:`checked_per_object`.
+    """
+    tree = cKDTree(points)
+    failed: dict[int, str] = {}
+
+    def accept(k: int) -> bool:
+        one = grasps.select(np.array([k]))
+        if not pregrasp_free(hand, one, points, clearance, tree=tree)[0]:
+            failed[k] = "pregrasp"
+        elif sweep and not sweep_free(hand, one, points, object_index, sweep_clearance, tree=tree)[0]:
+            failed[k] = "sweep"
+        return k not in failed
+
+    return pick_per_object(grasps, object_index, per_object, accept), failed
+
+
 def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_index: np.ndarray,
                        per_object: int, clearance: float, sweep: bool = False,
                        sweep_clearance: float = 0.0) -> GraspSet:
@@ -39,16 +62,9 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
 
     Args: points: (N, 3) the cloud. object_index: (N,) int (-1 = table: never executed, not checked).
     """
-    tree = cKDTree(points)
+    _, failed = check_per_object(hand, grasps, points, object_index, per_object, clearance, sweep, sweep_clearance)
     keep = np.ones(len(grasps), dtype=bool)
-
-    def accept(k: int) -> bool:
-        one = grasps.select(np.array([k]))
-        keep[k] = pregrasp_free(hand, one, points, clearance, tree=tree)[0] and (
-            not sweep or sweep_free(hand, one, points, object_index, sweep_clearance, tree=tree)[0])
-        return bool(keep[k])
-
-    pick_per_object(grasps, object_index, per_object, accept)
+    keep[list(failed)] = False
     return grasps.select(np.flatnonzero(keep))
 
 
@@ -112,12 +128,13 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
     return propose
 
 
-def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None):
+def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None, checked: bool = True):
     """:func:`hgc_method` with the selection settings of a config's ``evaluate`` section
     (what ``flows.evaluate`` and training's MuJoCo validation both send): its candidate
     source (the sampler in the ``grasps`` section's depths and types and ``scenes.max_approach_tilt``,
     drawn from ``run.seed``) and ranker (``scorer``: the loaded evaluator, needed when
-    ``evaluate.ranker`` is evaluator)."""
+    ``evaluate.ranker`` is evaluator). ``checked`` False: the ranked candidates before the cloud
+    checks (the caller checks them: :func:`check_per_object`, as ``flows.predict`` does)."""
     ev = cfg.evaluate
     if ev.ranker == "evaluator" and scorer is None:
         raise ValueError("evaluate.ranker=evaluator needs the grasp evaluator: pass its scorer "
@@ -126,7 +143,7 @@ def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None):
     if ev.candidates in ("sampler", "both"):
         sampler = cloud_sampler(hand, ev.sampler_per_object, cfg.grasps.depths, cfg.grasps.types,
                                 cfg.scenes.max_approach_tilt, cfg.run.seed)
-    return hgc_method(predictor, hand if ev.pregrasp_check else None, ev.pregrasp_clearance, ev.joint_head,
+    return hgc_method(predictor, hand if ev.pregrasp_check and checked else None, ev.pregrasp_clearance, ev.joint_head,
                       ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights,
                       sampler=sampler, use_network=ev.candidates != "sampler",
                       scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object,
@@ -153,6 +170,17 @@ def evaluation_scorer(ev, device: str = "cpu"):
     from hgc.model.evaluator_scorer import EvaluatorScorer
 
     return EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None, device=device)
+
+
+def view_segmenter(ev, seed: int = 0):
+    """``points -> clusters`` (``hgc.geometry.segmentation.segment_objects`` with the ``evaluate``
+    section's ``table_distance`` / ``cluster_radius``, RANSAC from ``seed``) when
+    ``evaluate.segmentation`` is clusters, else None (the views' stored segmentation)."""
+    if ev.segmentation != "clusters":
+        return None
+    from hgc.geometry.segmentation import segment_objects
+
+    return lambda points: segment_objects(points, ev.table_distance, ev.cluster_radius, seed=seed)
 
 
 def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):

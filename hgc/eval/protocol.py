@@ -2,8 +2,9 @@
 
 Per view of a stored split (``hgc.io.SceneStore``): a method proposes ranked grasps; each
 grasp belongs to the scene object under its cloud point (the view's ``object_index``, the
-simulated segmentation); the best ``per_object`` grasps of every object are executed from
-the resting scene by the data stages' one execution (``SceneGraspWorld.execute``:
+simulated segmentation; or, with ``segment``, the cluster found from the cloud alone, the
+grasp then sent to the object under its point); the best ``per_object`` grasps of every
+object (or cluster) are executed from the resting scene by the data stages' one execution (``SceneGraspWorld.execute``:
 pre-grasp, guarded approach along the approach axis, a collision on the way fails, close,
 squeeze, lift 20 cm). Success: the object rose over 20 cm and stays in the hand.
 
@@ -32,6 +33,7 @@ objects' geoms under any mode (a friction sweep: ``python -m flows.evaluate --fr
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -42,6 +44,7 @@ import numpy as np
 
 from hgc.eval.grasp_metrics import interpenetration_cm3, stall_figures
 from hgc.eval.intervals import wilson_interval
+from hgc.geometry.segmentation import segmentation_agreement
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.objects import ObjectLibrary
@@ -89,6 +92,19 @@ def pick_per_object(grasps: GraspSet, object_index: np.ndarray, per_object: int 
     return out
 
 
+def target_of(truth: np.ndarray, clusters: np.ndarray, point: int) -> int:
+    """The scene object a grasp chosen for a cluster is sent to: the object under its cloud point,
+    or, for a point of the table that fell into the cluster, the object most of the cluster's
+    points lie on; -1 when the cluster holds no object point at all.
+
+    Args: truth: (N,) int the view's stored segmentation (-1 = table). clusters: (N,) int (-1 = none).
+    """
+    if truth[point] >= 0:
+        return int(truth[point])
+    mine = truth[(clusters == clusters[point]) & (truth >= 0)]
+    return int(np.bincount(mine).argmax()) if len(mine) else -1
+
+
 def _measure_into(figures: dict, world: SceneGraspWorld, record) -> Callable:
     """An ``on_stall`` callback that stores the stall's figures (``stall_figures``) in ``figures``."""
     return lambda d, body: figures.update(stall_figures(world.model, d, world.idx.hand_body, body, record))
@@ -107,7 +123,8 @@ def _both(first: Callable, second: Callable | None) -> Callable:
 
 def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: Callable, table_half_extent: float,
                    per_object: int = PER_OBJECT, mode: str = "approach", friction: float | None = None,
-                   log: Callable[[str], None] | None = None, observe: Callable | None = None) -> dict:
+                   log: Callable[[str], None] | None = None, observe: Callable | None = None,
+                   segment: Callable[[np.ndarray], np.ndarray] | None = None) -> dict:
     """Run the protocol on the store's views ``indices``.
 
     Args:
@@ -118,13 +135,19 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
             returns ``(on_stall, on_lift)`` callbacks for ``SceneGraspWorld.execute`` (either
             may be None), to trace the attempt (``hgc.eval.drops``). They see the simulation;
             they never change which grasps are sent.
+        segment: optional ``points (N, 3) -> (N,) int`` clusters (``hgc.geometry.segmentation``,
+            ``evaluate.segmentation`` clusters): the method sees the view with these as its
+            ``object_index``, the best ``per_object`` grasps of every cluster are executed, each
+            sent to the object under its point (:func:`target_of`; none: a failed attempt,
+            outcome ``no_object``). Its time counts as the method's.
     Returns: {"attempts": [Attempt], "pairs": (view, object) count, "propose_s": [s per view],
-        "scenes": number of scenes}.
+        "scenes": number of scenes, "segmentation": summed ``segmentation_agreement`` counts
+        (with ``segment``)}.
     """
     if mode not in MODES:
         raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)} (evaluate.mode)")
     attempts: list[Attempt] = []
-    propose_s, pairs, scenes = [], 0, set()
+    propose_s, pairs, scenes, agreement = [], 0, set(), Counter()
     world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)
     for n, i in enumerate(indices):
         v = store.view(int(i))
@@ -137,10 +160,20 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         scenes.add(v.scene_id)
         pairs += len(v.objects)
         t0 = time.perf_counter()
-        grasps = propose(v)
+        seen = v if segment is None else dataclasses.replace(v, object_index=segment(v.points))
+        grasps = propose(seen)
         propose_s.append(time.perf_counter() - t0)
+        if segment is not None:
+            agreement.update(segmentation_agreement(seen.object_index, v.object_index))
         poses = grasps.palm_poses()
-        for o, k in pick_per_object(grasps, v.object_index, per_object):
+        for chosen, k in pick_per_object(grasps, seen.object_index, per_object):
+            o = chosen if segment is None else target_of(v.object_index, seen.object_index,
+                                                          int(grasps.point_indices[k]))
+            if o < 0:  # a cluster of table points only: the hand lifts nothing
+                attempts.append(Attempt(v.view_id, -1, "", int(grasps.types[k]), float(grasps.scores[k]), False,
+                                        "no_object", 0.0, palm_pose=poses[k].copy(),
+                                        joints=np.asarray(grasps.joints[k]).copy(), object_pose=np.eye(4)))
+                continue
             record = records[o]
             stall: dict = {}
             on_stall, on_lift = _measure_into(stall, world, record), None
@@ -156,8 +189,11 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         if log:
             done = [a for a in attempts if a.view_id == v.view_id]
             log(f"[{n + 1}/{len(indices)}] {v.view_id}: {sum(a.success for a in done)}/{len(done)} lifted")
-    return {"attempts": attempts, "pairs": pairs, "propose_s": propose_s, "scenes": len(scenes), "mode": mode,
-            "friction": friction}
+    out = {"attempts": attempts, "pairs": pairs, "propose_s": propose_s, "scenes": len(scenes), "mode": mode,
+           "friction": friction}
+    if segment is not None:
+        out["segmentation"] = dict(agreement)
+    return out
 
 
 def execute(world: SceneGraspWorld, d: mujoco.MjData, mode: str, palm_pose: np.ndarray, type_index: int, target: int,
@@ -223,4 +259,5 @@ def summarize(method: str, result: dict, type_names: list[str]) -> dict:
         "outcomes": dict(Counter(a.outcome for a in att)),
         "mode": result.get("mode", "approach"),
         "friction": result.get("friction"),
+        **({"segmentation": result["segmentation"]} if "segmentation" in result else {}),
     }

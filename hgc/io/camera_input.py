@@ -71,6 +71,35 @@ def read_depth(path: str | Path, depth_scale: float | None = None) -> np.ndarray
     return depth
 
 
+def read_segmentation(path: str | Path, shape: tuple[int, int]) -> np.ndarray:
+    """(H, W) int64 object labels of a depth image's pixels from a ``.png`` (8- or 16-bit, one
+    channel) or ``.npy`` integer image: 0 = no object (table, background), 1, 2, ... one per object.
+
+    Args: shape: (H, W) of the depth image the labels belong to.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CameraInputError(f"--segmentation {path}: no such file")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        raw = np.load(path)
+    elif suffix == ".png":
+        from PIL import Image
+
+        with Image.open(path) as im:
+            if im.mode not in ("L", "I", "I;16", "I;16B", "P"):
+                raise CameraInputError(f"--segmentation {path}: a {im.mode} PNG; write one channel of object "
+                                       "ids (8- or 16-bit, 0 = no object)")
+            raw = np.asarray(im)
+    else:
+        raise CameraInputError(f"--segmentation {path}: use a .png or .npy image of object ids (0 = no object)")
+    if raw.shape != tuple(shape):
+        raise CameraInputError(f"--segmentation {path}: shape {raw.shape}, but the depth image is {tuple(shape)}")
+    if not np.issubdtype(raw.dtype, np.integer) or raw.min(initial=0) < 0:
+        raise CameraInputError(f"--segmentation {path}: {raw.dtype} values; give non-negative integer object ids")
+    return raw.astype(np.int64)
+
+
 def check_units(depth: np.ndarray, depth_scale: float | None = None) -> None:
     """Refuse a depth image whose median valid value (m) is off by a factor of ~1000.
 

@@ -3,12 +3,13 @@
     cloud = cloud_from_depth(depth, intrinsics, camera_pose, cfg.scenes, seed=0)
     grasps = predictor.predict(cloud)
 
-or both at once, :func:`predict_from_depth`. The cloud is made by the data stages' own
-functions (``hgc.sim.camera``: ``depth_to_points``, ``crop_workspace``, ``crop_region``,
-``sample_points``), so a view rendered by the scenes stage and its depth image given here
-meet the network the same way. The crop: the table's workspace cube (``scenes.workspace``)
-and the ``scenes.crop_extent`` square (the paper's robot: 45 x 45 cm) around ``centre``
-(default the table frame's origin), then ``scenes.points_per_view`` points drawn from ``seed``.
+(``flows.predict`` then runs the evaluation's selection on it: ``hgc.eval.cloud_selection``).
+The cloud is made by the data stages' own functions (``hgc.sim.camera``: ``depth_to_points``,
+``crop_workspace``, ``crop_region``, ``sample_points``), so a view rendered by the scenes
+stage and its depth image given here meet the network the same way. The crop: the table's
+workspace cube (``scenes.workspace``) and the ``scenes.crop_extent`` square (the paper's
+robot: 45 x 45 cm) around ``centre`` (default the table frame's origin), then
+``scenes.points_per_view`` points drawn from ``seed``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import numpy as np
 
 from hgc.config import ScenesConfig
 from hgc.geometry.pinhole import Intrinsics
-from hgc.grasps.grasp_set import GraspSet
 from hgc.io.camera_input import CameraInputError, check_depth, check_pose
 from hgc.sim.camera import crop_region, crop_workspace, depth_to_points, sample_points
 
@@ -26,7 +26,15 @@ MIN_CLOUD = 256  # points left after the crop below which the view is refused (t
 
 def cloud_from_depth(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndarray, scenes: ScenesConfig,
                      seed: int = 0, centre=(0.0, 0.0)) -> np.ndarray:
-    """(scenes.points_per_view, 3) float32 table-frame cloud of a depth image.
+    """(scenes.points_per_view, 3) float32 table-frame cloud of a depth image (the points of
+    :func:`cloud_with_pixels`)."""
+    return cloud_with_pixels(depth, intrinsics, camera_pose, scenes, seed, centre)[0]
+
+
+def cloud_with_pixels(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndarray, scenes: ScenesConfig,
+                      seed: int = 0, centre=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """((scenes.points_per_view, 3) float32 table-frame cloud of a depth image, (points_per_view,)
+    int64 flat pixel index ``v * W + u`` each point came from).
 
     Args:
         depth: (H, W) float m, 0 = no reading. intrinsics: of that image.
@@ -36,7 +44,7 @@ def cloud_from_depth(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.
     """
     depth = check_depth(depth, intrinsics)
     pose = check_pose(camera_pose)
-    pts, _ = depth_to_points(depth, intrinsics, pose)
+    pts, pixels = depth_to_points(depth, intrinsics, pose)
     keep = crop_workspace(pts, scenes.workspace) & crop_region(pts, centre, scenes.crop_extent / 2)
     if keep.sum() < MIN_CLOUD:
         raise CameraInputError(
@@ -44,13 +52,6 @@ def cloud_from_depth(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.
             f"{scenes.crop_extent / 2:g} m around {tuple(float(c) for c in centre)}, 0 <= z <= {scenes.workspace:g} "
             f"m); check --camera-pose (camera -> table frame, table top at z = 0, OpenCV axes: x right, y down, "
             f"z forward) and --workspace-centre")
-    pts = pts[keep]
-    return pts[sample_points(len(pts), scenes.points_per_view, np.random.default_rng(seed))]
-
-
-def predict_from_depth(predictor, depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndarray,
-                       scenes: ScenesConfig, seed: int = 0, centre=(0.0, 0.0)) -> tuple[GraspSet, np.ndarray]:
-    """(grasps ranked best first, the cloud they were predicted on) for one depth image
-    (``GraspPredictor.predict`` on :func:`cloud_from_depth`)."""
-    cloud = cloud_from_depth(depth, intrinsics, camera_pose, scenes, seed, centre)
-    return predictor.predict(cloud), cloud
+    pts, pixels = pts[keep], pixels[keep]
+    chosen = sample_points(len(pts), scenes.points_per_view, np.random.default_rng(seed))
+    return pts[chosen], pixels[chosen]

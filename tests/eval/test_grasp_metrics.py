@@ -163,3 +163,18 @@ def test_lazy_check_executes_what_the_full_check_would():
     assert 0 < len(full) < k  # the check matters here
     a, b = pick_per_object(full, object_index), pick_per_object(lazy, object_index)
     assert [full.point_indices[i] for _, i in a] == [lazy.point_indices[i] for _, i in b]
+    # what the checks found: the picks pass, every refused grasp fails the check it is filed under
+    from hgc.eval.methods import check_per_object
+    from hgc.grasps.cloud_check import sweep_free
+
+    picks, failed = check_per_object(hand, g, cloud, object_index, 2, 0.002, sweep=True)
+    rows = [k for _, k in picks]
+    assert rows and all(pregrasp_free(hand, g.select(np.array(rows)), cloud, 0.002))
+    assert all(sweep_free(hand, g.select(np.array(rows)), cloud, object_index))
+    assert failed and not set(failed) & set(rows)
+    for k, check in failed.items():
+        one = g.select(np.array([k]))
+        if check == "pregrasp":
+            assert not pregrasp_free(hand, one, cloud, 0.002)[0]
+        else:
+            assert pregrasp_free(hand, one, cloud, 0.002)[0] and not sweep_free(hand, one, cloud, object_index)[0]

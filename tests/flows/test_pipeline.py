@@ -121,13 +121,16 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
                         "--out", str(tmp_path / "out"), "--top", "3"], cwd=repo_root, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "rank" in r.stdout and "written" in r.stdout
+    assert "rank" in r.stdout and "written" in r.stdout and "cluster" in r.stdout
     res = json.loads((tmp_path / "out" / "grasps.json").read_text())
     assert res["grasps_total"] == len(res["grasps"]) > 0 and res["grasps"][0]["rank"] == 1
+    assert res["objects"].startswith("clusters")  # no segmentation given: clusters found in the cloud
     scores = [g["score"] for g in res["grasps"]]
     assert scores == sorted(scores, reverse=True)
-    assert np.load(tmp_path / "out" / "grasps.npz")["squeeze_qpos"].shape == (res["grasps_total"], 27)
+    saved = np.load(tmp_path / "out" / "grasps.npz")
+    assert saved["squeeze_qpos"].shape == (res["grasps_total"], 27)
     assert (tmp_path / "out" / "grasps.png").stat().st_size > 10_000
+    check_predicted_clusters(root, res, saved)
     # the depth files back-projected land on the scenes stage's own (noisy) cloud of that view
     depth = read_depth(files / "depth.png")
     pts, _ = depth_to_points(depth, parse_intrinsics(intrinsics, depth.shape[1], depth.shape[0]),
@@ -136,6 +139,42 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
     noise = load_config(repo_root / "conf" / "smoke.yaml").scenes.depth_noise
     gap, _ = cKDTree(pts).query(stored)
     assert np.percentile(gap, 95) < 4 * noise + 0.002, np.percentile(gap, 95)
+
+
+def check_predicted_clusters(root, res: dict, saved) -> None:
+    """`hgc predict`'s clusters against the scene's objects (the stored view's segmentation, which
+    predict never saw), and its ranked grasps against the cloud checks, run here on its output."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    from hgc.geometry import quat_to_matrix
+    from hgc.geometry.segmentation import segmentation_agreement
+    from hgc.grasps.cloud_check import pregrasp_free, sweep_free
+    from hgc.grasps.grasp_set import GraspSet
+    from hgc.hand import load_hand
+    from hgc.io import SceneStore
+
+    view = SceneStore(root, "test").view(0)
+    cloud, labels = saved["cloud"].astype(float), saved["cloud_cluster"]
+    _, nearest = cKDTree(view.points).query(cloud)
+    truth = view.object_index[nearest].astype(int)  # the object each predicted point lies on
+    agreement = segmentation_agreement(labels, truth)
+    assert agreement["objects"] >= 1 and agreement["missed"] == 0, agreement
+    assert np.mean(labels[truth < 0] == -1) > 0.95  # the table is no cluster
+    for c in np.unique(labels[labels >= 0]):
+        assert np.mean(truth[labels == c] >= 0) > 0.9, c  # a cluster lies on objects
+    rows = res["grasps"]
+    assert all(g["passed"] and g["cluster"] >= 0 for g in rows)
+    assert all(not g["passed"] and g["failed_check"] in ("pregrasp", "sweep") for g in res["rejected"])
+    assert {c["cluster"] for c in res["clusters"]} == set(np.unique(labels[labels >= 0]).tolist())
+    hand = load_hand()
+    q = np.array([g["quaternion_wxyz"] for g in rows])
+    grasps = GraspSet(np.array([g["position"] for g in rows]), q, np.array([g["joints"] for g in rows]),
+                      np.array([g["type"] for g in rows]), np.array([g["score"] for g in rows]),
+                      cKDTree(cloud).query(np.array([g["point"] for g in rows]))[1])
+    assert np.allclose(np.linalg.det(quat_to_matrix(q)), 1.0, atol=1e-6)
+    assert pregrasp_free(hand, grasps, cloud, 0.002).all()
+    assert sweep_free(hand, grasps, cloud, labels, -0.006).all()
 
 
 def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
@@ -199,7 +238,7 @@ PROTOCOLS = ["--mode", "approach,dexgraspbench", "--friction", "1.0,0.2"]  # 4 p
 # the slow test the planner, the placed mode, user meshes (the oracle there after synthesizing
 # their grasps), clearing.
 EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", [*PROTOCOLS, *FEW]),
-               ("oracle", ["--seed", "3", "--scenes", "1", *FEW]))
+               ("oracle", ["--seed", "3", "--scenes", "1", "--set", "evaluate.segmentation=clusters", *FEW]))
 MORE_EVALUATIONS = (("graspit", FEW), ("oracle", ["--mode", "placed", *FEW]),
                     ("hgc", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]),
                     ("oracle", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]))
@@ -256,6 +295,9 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
         if method == "oracle" and ("--seed" in extra or "--objects-dir" in extra):  # new scenes, labelled on demand
             assert res["labelled_scene_root"].endswith("labelled") and res["attempts"] > 0
             assert res["success_rate"] >= 0.8, res["success_rate"]  # its labels lifted when they were made
+        if "evaluate.segmentation=clusters" in extra:  # objects found from the cloud alone stood for the stored ones
+            seg = res["segmentation"]
+            assert seg["objects"] > 0 and seg["clusters"] > 0 and seg["missed"] < seg["objects"], seg
     assert len(client.search_runs([exp.experiment_id])) == before + tracked  # one MLflow run each protocol
 
 

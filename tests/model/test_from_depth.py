@@ -71,19 +71,29 @@ def test_files_give_points_on_the_true_surfaces(camera, scenes_cfg):
         assert (on_box < SURFACE_TOL + slack).mean() > 0.05  # the box is seen, not only the table
 
 
-def test_depth_files_give_the_grasps_of_the_cloud_path(camera, tmp_path):
-    """flows.predict's function on the files gives exactly GraspPredictor.predict on the cloud made in memory."""
+def test_depth_files_give_the_selection_of_the_cloud_path(camera, tmp_path):
+    """flows.predict's function on the files gives exactly the evaluation's selection on the cloud
+    made in memory, its clusters found from that cloud: the box is one cluster, the table none."""
     from flows.predict import predict_depth
-    from hgc.model import GraspPredictor
+    from hgc.eval.cloud_selection import CloudView, select_on_cloud
+    from hgc.eval.methods import evaluation_predictor, evaluation_scorer
+    from hgc.geometry.segmentation import segment_objects
+    from hgc.hand import load_hand
 
     d, depth, k, pose = camera
     cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
     out = predict_depth(cfg, d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json", tmp_path, top=5)
-    expected = GraspPredictor.from_checkpoint(device="cpu").predict(
-        cloud_from_depth(depth.astype(np.float32), k, pose, cfg.scenes, seed=0))
+    cloud = cloud_from_depth(depth.astype(np.float32), k, pose, cfg.scenes, seed=0)
+    labels = segment_objects(cloud)
+    on_box = _box_sdf(cloud.astype(float), BOX_CENTRE, BOX_HALF) < SURFACE_TOL
+    box = labels[on_box & (cloud[:, 2] > 0.01)]  # the box above the table band: one cluster (a few strays: none)
+    assert set(np.unique(box)) <= {-1, 0} and np.mean(box == 0) > 0.9, np.mean(box == 0)
+    assert np.all(labels[cloud[:, 2] < 0.002] == -1)  # the table: no cluster
+    expected = select_on_cloud(CloudView(cloud, labels, pose, "predict-0"), evaluation_predictor(None, cfg.evaluate),
+                               evaluation_scorer(cfg.evaluate), load_hand(), cfg).passed
     assert out["grasps_total"] == len(expected) > 0
     got = out["grasps"]
-    assert [g["type"] for g in got] == expected.types.tolist()
+    assert [g["type"] for g in got] == expected.types.tolist() and all(g["cluster"] == 0 for g in got)
     assert np.allclose([g["position"] for g in got], expected.positions, atol=1e-6)
     assert np.allclose([g["score"] for g in got], expected.scores, atol=1e-6)
     triples = np.load(tmp_path / "grasps.npz")
@@ -91,6 +101,27 @@ def test_depth_files_give_the_grasps_of_the_cloud_path(camera, tmp_path):
     assert np.allclose(triples["grasp_qpos"][:, :3], expected.positions, atol=1e-6)  # table frame
     assert (tmp_path / "grasps.png").stat().st_size > 10_000
     assert json.loads((tmp_path / "grasps.json").read_text())["grasps_total"] == len(expected)
+
+
+def test_a_given_segmentation_names_the_objects(camera, tmp_path):
+    """--segmentation: a label image of the depth image's pixels (0 = no object) makes the objects;
+    a label image of another size is refused naming the option."""
+    from flows.predict import predict_depth
+
+    d, depth, k, pose = camera
+    cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
+    ids = np.zeros(depth.shape, np.uint8)
+    ids[depth < np.percentile(depth[depth > 0], 30)] = 7  # the nearest pixels: "object 7"
+    Image.fromarray(ids).save(d / "ids.png")
+    out = predict_depth(cfg, d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json", tmp_path, top=5,
+                        segmentation=d / "ids.png")
+    assert out["objects"].startswith("given") and [c["cluster"] for c in out["clusters"]] == [6]
+    assert all(g["cluster"] == 6 for g in out["grasps"] + out["rejected"])
+    Image.fromarray(ids[:-1]).save(d / "small.png")
+    with pytest.raises(CameraInputError) as e:
+        predict_depth(cfg, d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json", tmp_path,
+                      segmentation=d / "small.png")
+    _one_line(e, "--segmentation", "shape")
 
 
 def _one_line(excinfo, *words):
@@ -167,8 +198,11 @@ def test_the_shipped_example_view_gives_grasps_on_its_objects(repo_root, tmp_pat
     cfg = load_config(None, ["train.device=cpu"])
     out = predict_depth(cfg, ex / "depth.png", (ex / "intrinsics.txt").read_text().strip(), ex / "camera_pose.json",
                         tmp_path, top=10)
-    best = out["grasps"][:10]
-    assert out["points"] == cfg.scenes.points_per_view and len(best) == 10
+    best = out["grasps"]
+    assert out["points"] == cfg.scenes.points_per_view and len(best) >= 2
     assert all(g["point"][2] > 0.005 for g in best), [g["point"] for g in best]  # on objects, not the table
     assert all(g["position"][2] > 0.0 for g in best)
-    assert all(g["pregrasp_free"] is not None for g in best)
+    assert all(g["passed"] and g["cluster"] >= 0 for g in best)  # every ranked grasp passed the checks
+    per_cluster = [sum(g["cluster"] == c["cluster"] for g in best) for c in out["clusters"]]
+    assert max(per_cluster) <= cfg.evaluate.per_object and len(out["clusters"]) >= 2
+    assert out["rejected"] and all(g["failed_check"] in ("pregrasp", "sweep") for g in out["rejected"])
