@@ -2,7 +2,7 @@
 
     python -m flows.predict --depth D.png|D.npy --intrinsics fx,fy,cx,cy --camera-pose POSE.json
         [--depth-scale 0.001] [--checkpoint PATH|models:/NAME/VERSION] [--out predictions/] [--top 10]
-        [--workspace-centre x,y] [--seed 0]
+        [--workspace-centre x,y] [--segmentation IDS.png|IDS.npy] [--seed 0]
     python -m flows.predict --from-view test:0 [--data-dir data] [--out predictions/]
 
 1. reads the depth (a 16-bit PNG in millimetres unless ``--depth-scale`` says otherwise,
@@ -11,14 +11,19 @@
 2. back-projects it, crops to the table's workspace and the ``scenes.crop_extent`` square
    (45 x 45 cm) around ``--workspace-centre``, samples ``scenes.points_per_view`` points
    (``hgc.model.from_depth``: the data stages' own functions);
-3. predicts (``GraspPredictor``; the shipped model unless ``--checkpoint``) and flags each
-   grasp whose open hand at its pre-grasp would hold cloud points (``pregrasp_free``, the
-   evaluation's cloud-only check);
-4. prints the ``--top`` ranked grasps and writes into ``--out``: ``grasps.json`` (every
-   grasp: score, type, palm position and quaternion in the table frame, joints),
-   ``grasps.npz`` (the pre-grasp / grasp / squeeze triples of DexGraspBench's layout,
-   ``hgc.eval.export``, wrist poses in the table frame) and ``grasps.png`` (the cloud with
-   the best grasps drawn).
+3. finds the objects: the clusters of the cloud (``hgc.geometry.segmentation``: the table plane
+   by RANSAC, DBSCAN above it) or, with ``--segmentation``, the ids of a label image of the
+   depth image's pixels (0 = no object);
+4. selects as ``flows.evaluate`` would (``hgc.eval.cloud_selection``, the ``evaluate`` section):
+   HGC-Net's candidates (the shipped model unless ``--checkpoint``) ranked by the grasp
+   evaluator, the pre-grasp and sweep checks against the cloud, the best
+   ``evaluate.per_object`` of every object; a grasp a check refused is never ranked;
+5. prints the ``--top`` ranked grasps grouped by cluster and writes into ``--out``:
+   ``grasps.json`` (the ranked grasps: rank, score, type, cluster, palm position and
+   quaternion in the table frame, joints; ``rejected``: those a check refused and which
+   check; ``clusters``), ``grasps.npz`` (the ranked grasps' pre-grasp / grasp / squeeze
+   triples of DexGraspBench's layout, ``hgc.eval.export``, wrist poses in the table frame;
+   the cloud and its clusters) and ``grasps.png`` (the cloud with the best grasps drawn).
 
 ``--from-view SPLIT:INDEX`` first renders a stored view of ``--data-dir`` again from its
 camera, noise-free (``hgc.labels.views.view_depth``), and writes what a robot's camera
