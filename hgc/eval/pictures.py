@@ -4,9 +4,9 @@ rendered in MuJoCo with the hand at each grasp, and 3-D files of both.
     python -m hgc.eval.pictures --data-dir data --split test --view 0 [--checkpoint PATH] --out DIR
 
 predicts on the view (the shipped checkpoint unless ``--checkpoint``) and writes into DIR:
-``grasps_cloud_<view>.png`` (the observed cloud, shaded by height, with the hand drawn at the
-best grasps by forward kinematics (palm face, finger sticks, fingertips), one colour per grasp
-type, two viewpoints), ``grasps_scene_<view>.png``
+``grasps_cloud_<view>.png`` (the observed cloud, coloured by the object under each point, with
+the hand's geometry at the best grasps, one colour per grasp type, from the view camera and
+from above: ``hgc.eval.hand_render.cloud_hands_picture``), ``grasps_scene_<view>.png``
 (one column per grasp: the stored scene with the hand at the predicted palm pose and joints,
 two viewpoints), ``scene_<view>.glb`` and ``cloud_<view>.ply`` (``hgc.eval.scene_export``);
 ``<view>`` is the view index given. The hand is placed, not executed: the pictures show
@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 from PIL import Image
 
+from hgc.eval.hand_render import cloud_hands_picture
 from hgc.eval.scene_export import cloud_colours, export_cloud_ply, export_scene, type_rgba
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
@@ -52,6 +53,7 @@ SCENE_TILE = 320  # px, side of one rendered tile
 SCENE_DISTANCE = 0.55  # m, camera distance from the grasp (the hand, ~24 cm long, and its neighbours)
 SIDE_VIEW = (90.0, -20.0)  # deg: second row = the first view's azimuth turned by this, at this elevation
 LABEL_RGB = (255, 255, 255)  # tile caption colour
+CLOUD_GRASPS = 10  # grasps drawn on the cloud picture of view_pictures
 
 
 # --------------------------------------------------------------------------- the hand as lines
@@ -98,7 +100,10 @@ def _grasp_label(hand: Hand, grasps: GraspSet, r: int) -> str:
 # --------------------------------------------------------------------------- figures
 def cloud_grasps_figure(points: np.ndarray, grasps: GraspSet, hand: Hand, out_path: str | Path,
                         max_grasps: int = 10, camera_pose: np.ndarray | None = None) -> Path:
-    """A PNG of the cloud with the hand drawn at the best ``max_grasps`` grasps (two viewpoints).
+    """A PNG of the cloud with the hand drawn as lines at the best ``max_grasps`` grasps (two viewpoints).
+
+    Kept for ``flows.predict`` until it calls ``hgc.eval.hand_render.cloud_hands_picture`` (the
+    hand's real geometry, what ``view_pictures`` draws); then this and ``hand_skeleton`` can go.
 
     Args:
         points: (N, 3) float m, world frame, the observed cloud.
@@ -254,8 +259,11 @@ def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps,
     out = Path(out_dir)
     v = int(view_index)
     lib = root if library_root is None else library_root
-    return [cloud_grasps_figure(view.points, grasps, hand, out / f"grasps_cloud_{v}.png",
-                                camera_pose=view.camera_pose),
+    shown = min(CLOUD_GRASPS, len(grasps))
+    title = (f"{view.view_id}: {len(view.points)} points, best {shown} of {len(grasps)} grasps "
+             "(rank. type score, object)")
+    return [cloud_hands_picture(view.points, view.object_index, grasps, hand, out / f"grasps_cloud_{v}.png",
+                                view.camera_pose, max_grasps=CLOUD_GRASPS, title=title),
             scene_grasps_figure(lib, view, grasps, hand, table_half_extent, out / f"grasps_scene_{v}.png"),
             export_scene(lib, view, grasps, hand, out / f"scene_{v}.glb", table_half_extent=table_half_extent),
             export_cloud_ply(view.points, cloud_colours(len(view.points), scores), out / f"cloud_{v}.ply")]

@@ -13,6 +13,7 @@ import trimesh
 from PIL import Image
 
 from hgc.config import load_config
+from hgc.eval.hand_render import TILE_WIDTH, label_rgba
 from hgc.eval.pictures import (
     CLOUD_DPI,
     CLOUD_FIGSIZE,
@@ -166,6 +167,10 @@ def test_view_pictures_from_grasps_and_from_the_shipped_predictor(scene, tmp_pat
     names = ["grasps_cloud_0.png", "grasps_scene_0.png", "scene_0.glb", "cloud_0.ply"]
     paths = view_pictures(root, "test", 0, grasps, hand, TABLE_HALF, tmp_path / "given")
     assert [p.name for p in paths] == names and all(p.stat().st_size > 0 for p in paths)
+    cloud = rgb(paths[0])  # the hands' geometry over the cloud coloured by object (hgc.eval.hand_render)
+    assert cloud.shape[1] == 2 * TILE_WIDTH
+    assert all(has_colour(cloud, label_rgba([i])[0], tol=0) for i in (-1, 0, 1))  # its legend: table, objects
+    assert all(hue_pixels(cloud, t) > 500 for t in TYPES)
     paths = view_pictures(root, "test", 0, GraspPredictor.from_checkpoint(None), hand, TABLE_HALF, tmp_path / "net")
     assert [p.name for p in paths] == names
     assert len(trimesh.load(paths[3]).vertices) == 3 * CLOUD_POINTS
