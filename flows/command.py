@@ -3,6 +3,7 @@
     hgc run        the main job: objects, grasps, scenes, train, evaluate   (python -m flows.pipeline)
     hgc objects | grasps | scenes | train | evaluate | predict | serve      (python -m flows.<stage>)
     hgc train-evaluator                                                     (python -m flows.train_evaluator)
+    hgc replay RESULTS --attempt N   one evaluation attempt again, as a GIF  (python -m flows.replay)
     hgc settings [SECTION ...]                                              every setting and its default
 
 ``hgc <command> --help`` lists the command's options and then the settings it reads, each
@@ -31,6 +32,7 @@ COMMANDS: dict[str, tuple[str, tuple[str, ...], str]] = {
                         "train the grasp evaluator on every in-scene execution (MLflow run)"),
     "evaluate": ("flows.evaluate", ("run", "hand", "evaluate"), "evaluate a method in MuJoCo (MLflow run)"),
     "predict": ("flows.predict", ("hand", "scenes", "evaluate"), "grasps from a depth image, intrinsics, camera pose"),
+    "replay": ("flows.replay", ("hand", "scenes"), "execute one evaluation attempt again and write it as a GIF"),
     "serve": ("flows.serve", ("run",), "serve every flow as a Prefect deployment"),
 }
 

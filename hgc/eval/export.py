@@ -54,7 +54,10 @@ def grasp_triples(hand: Hand, palm_pose: np.ndarray, joints: np.ndarray, types: 
 def export_attempts(path: str | Path, hand: Hand, attempts: list) -> Path:
     """Write the triples of evaluation attempts (``hgc.eval.protocol.Attempt``) to ``path`` (.npz).
 
-    Also stored: object_id, view_id, type, success, outcome per grasp, and the joint names.
+    Also stored per grasp: object_id, object_index (the target's index in its view's
+    ``objects``), view_id, type, score, success, outcome, lift (m), and as executed, for a
+    replay to send exactly the same grasp (``hgc.eval.replay``): palm_pose (4, 4) palm -> world
+    and joints (20,) rad as proposed; and the joint names.
     """
     path = Path(path)
     k = len(attempts)
@@ -71,6 +74,10 @@ def export_attempts(path: str | Path, hand: Hand, attempts: list) -> Path:
                         view_id=np.array([a.view_id for a in attempts], dtype=str),
                         success=np.array([a.success for a in attempts], dtype=bool),
                         outcome=np.array([a.outcome for a in attempts], dtype=str),
+                        object_index=np.array([a.object_index for a in attempts], dtype=np.int64),
+                        score=np.array([a.score for a in attempts], dtype=float),
+                        lift=np.array([a.lift for a in attempts], dtype=float),
+                        palm_pose=poses, joints=joints,
                         joint_names=np.array(hand.joint_names, dtype=str))
     tmp.replace(path)
     return path

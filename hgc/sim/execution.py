@@ -25,6 +25,7 @@ caller's: see ``hgc.sim.grasp_trial`` and ``hgc.sim.scene_grasp``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -101,14 +102,18 @@ def body_pose(d: mujoco.MjData, body: int | np.ndarray) -> np.ndarray:
     return make_pose(d.xmat[body].reshape(*np.shape(body), 3, 3), d.xpos[body])
 
 
+StepHook = Callable[[mujoco.MjData, str], None]  # on_step(d, phase): see GraspExecutor.on_step
+
+
 def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
                       ramp: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-                      max_steps: int = CLOSE_MAX_STEPS) -> int:
+                      max_steps: int = CLOSE_MAX_STEPS, on_step: StepHook | None = None) -> int:
     """Step until every finger joint (dof indices ``finger_dof``) is stalled; returns steps taken.
 
     Args:
         ramp: (ctrl_index (15,) int, start (15,), goal (15,)) servo targets, moved linearly
             from start to goal over ``CLOSE_RAMP_STEPS``; None: the targets already set.
+        on_step: called as ``on_step(d, "close")`` after every ``CHUNK`` steps (a trace); None: not.
     """
     steps, still = 0, 0
     while steps < max_steps:
@@ -117,6 +122,8 @@ def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarra
             d.ctrl[ctrl] = start + (goal - start) * min(1.0, (steps + CHUNK) / CLOSE_RAMP_STEPS)
         mujoco.mj_step(m, d, nstep=CHUNK)
         steps += CHUNK
+        if on_step is not None:
+            on_step(d, "close")
         slow = np.all(np.abs(d.qvel[finger_dof]) < STALL_SPEED)
         still = still + CHUNK if slow else 0
         if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
@@ -150,12 +157,20 @@ class GraspExecutor:
 
     Args:
         model: the model. hand: the hand embedded in it (unprefixed).
+
+    ``on_step``: None (the default: costs one test per chunk of steps), or a tracing hook
+    called as ``on_step(d, phase)`` while executions run, with the state every few steps:
+    ``"pre-grasp"`` once when the open hand is placed, ``"approach"`` every
+    ``APPROACH_CHUNK`` steps, ``"close"`` every ``CHUNK``; a scene's lift adds ``"lift"``
+    and ``"hold"`` (``hgc.sim.scene_grasp``). It must only read ``d`` (a replay renders
+    frames from it: ``hgc.eval.replay``).
     """
 
     def __init__(self, model: mujoco.MjModel, hand: Hand) -> None:
         self.model = model
         self.hand = hand
         self.idx = HandIndex.of(model, hand)
+        self.on_step: StepHook | None = None
 
     def blocked(self, d: mujoco.MjData, target: int) -> tuple[bool, bool]:
         """(blocked, colliding): the hand presses into the target or the table by more than
@@ -197,7 +212,7 @@ class GraspExecutor:
             approach: False = the paper's looser evaluation: the open hand is placed at the
                 grasp pose itself (no pre-grasp, no approach, no collision check) and closes there.
         """
-        m, hand, idx = self.model, self.hand, self.idx
+        m, hand, idx, on_step = self.model, self.hand, self.idx, self.on_step
         tq, tv = self._free_joint(target)
         rest = d.qpos[tq].copy()
         gt = hand.grasp_type(type_index)
@@ -205,6 +220,8 @@ class GraspExecutor:
         idx.place(d, start, gt.init)
         d.ctrl[idx.ctrl_index] = hand.actuator_targets(gt.init)
         mujoco.mj_forward(m, d)
+        if on_step is not None:
+            on_step(d, "pre-grasp")
         before = body_pose(d, target)
         open_joints = hand.couple(d.qpos[idx.finger_qpos].copy())
         if approach and (self.blocked(d, target)[1] or self.inside(d, target)):
@@ -218,6 +235,8 @@ class GraspExecutor:
             d.mocap_pos[0] = start[:3, 3] + axis * travelled
             mujoco.mj_step(m, d, nstep=APPROACH_CHUNK)
             steps += APPROACH_CHUNK
+            if on_step is not None:
+                on_step(d, "approach")
             if hold_target:
                 d.qpos[tq], d.qvel[tv] = rest, 0.0
             touching, colliding = self.blocked(d, target)
@@ -232,7 +251,7 @@ class GraspExecutor:
         else:  # aim past the given joints, as the final preset lies past a stall: the fingers arrive pressing
             goal = squeeze_targets(hand, gt, hand.couple(np.asarray(joints, dtype=float)), idx.ctrl_lo, idx.ctrl_hi)
         ramp = (idx.ctrl_index, hand.actuator_targets(gt.init), goal)
-        steps += close_until_stall(m, d, idx.finger_dof, ramp)
+        steps += close_until_stall(m, d, idx.finger_dof, ramp, on_step=on_step)
         closed = hand.couple(d.qpos[idx.finger_qpos].copy())
         if unstable(d):
             return Stall("unstable", closed, np.eye(4), travelled, steps, 0)

@@ -115,6 +115,9 @@ class SceneGraspWorld:
                 closed on the target, before the squeeze and lift), to measure the grasp.
             on_lift: called as ``on_lift(d, body, steps)`` after every ``CHUNK`` steps of the
                 squeeze, lift and hold (``steps`` since the lift began), to trace it.
+        ``self.executor.on_step``, when set, sees every phase (``GraspExecutor``): the
+        approach and close, then ``"lift"`` (the squeeze and the lift, which start together)
+        and ``"hold"`` every ``CHUNK`` steps.
         """
         m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
@@ -134,7 +137,7 @@ class SceneGraspWorld:
         else:
             d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
         t = d.mocap_pos[0].copy()
-        lost = 0
+        lost, on_step = 0, self.executor.on_step
         for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):
             frac = min(1.0, (k + CHUNK) / LIFT_STEPS)
             d.mocap_pos[0] = t + np.array([0.0, 0.0, LIFT_HEIGHT * frac])
@@ -142,6 +145,8 @@ class SceneGraspWorld:
             steps += CHUNK
             if on_lift is not None:
                 on_lift(d, int(body), k + CHUNK)
+            if on_step is not None:  # the executor's tracing hook (GraspExecutor.on_step)
+                on_step(d, "lift" if k + CHUNK <= LIFT_STEPS else "hold")
             lost = 0 if idx.contacts_with(m, d, body) else lost + 1
             if lost >= LOST_CHUNKS or unstable(d):
                 break

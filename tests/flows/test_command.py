@@ -16,7 +16,8 @@ def _hgc(*args: str) -> subprocess.CompletedProcess:
 def test_help_lists_every_command_and_its_settings():
     top = _hgc("--help")
     assert top.returncode == 0
-    for command in ("run", "objects", "grasps", "scenes", "train", "evaluate", "predict", "serve", "settings"):
+    for command in ("run", "objects", "grasps", "scenes", "train", "evaluate", "predict", "replay", "serve",
+                    "settings"):
         assert f"\n  {command} " in top.stdout, command
     ev = _hgc("evaluate", "--help")
     assert ev.returncode == 0 and "--friction" in ev.stdout and "--mode" in ev.stdout
