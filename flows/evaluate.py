@@ -25,7 +25,10 @@ Prints a table, writes JSON (``method``, ``success_rate``, ``completion_rate``,
 grasp figures and per type), the grasps as pre-grasp / grasp / squeeze triples (``.npz``
 beside the JSON, ``hgc.eval.export``), and logs an MLflow run (experiment
 ``hgc-evaluate``) with both as artifacts, and pictures of the first ``evaluate.pictures``
-views' proposed grasps (``hgc.eval.pictures``; beside the JSON in ``<out>-pictures/``).
+views' executed grasps (``hgc.eval.pictures``; beside the JSON in ``<out>-pictures/``) and, with
+``evaluate.replays``, GIFs of the first lifted and the first dropped attempt (``hgc.eval.replay``;
+watch any other with ``hgc replay <out> --attempt N``). ``evaluate.segmentation=clusters``
+chooses per cluster found in the cloud instead of per stored object (``hgc.geometry.segmentation``).
 ``--clearing`` runs the sequential clearing mode
 instead (``hgc.eval.clearing``). Without ``--checkpoint`` the shipped model is used.
 """
@@ -37,6 +40,7 @@ import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from prefect import flow, task
 
 from flows import storage
@@ -44,7 +48,7 @@ from flows.cli import StageArgs, make_parser, run_main
 from flows.served import with_served
 from hgc.config import Config
 from hgc.eval.benchmark import BENCHMARKS_DIR
-from hgc.eval.protocol import MODES, evaluate_views, summarize
+from hgc.eval.protocol import MODES, evaluate_views, pick_per_object, summarize
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.io.objects import OBJECTS_DIR
@@ -186,12 +190,13 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
 
     segment = view_segmenter(cfg.evaluate, cfg.run.seed)  # None: the stored segmentation
     pictured = {store.view(i).view_id: i for i in indices[:cfg.evaluate.pictures]}
-    shown: dict[int, object] = {}  # view index -> the grasps proposed (and executed) there
+    shown: dict[int, tuple] = {}  # view index -> (the grasps executed there, the labels they were chosen by)
 
     def propose(view):
         grasps = method_propose(view)
         if view.view_id in pictured:  # kept, so the pictures show these grasps without proposing again
-            shown[pictured[view.view_id]] = grasps
+            picked = [k for _, k in pick_per_object(grasps, view.object_index, cfg.evaluate.per_object)]
+            shown[pictured[view.view_id]] = (grasps.select(np.array(picked, dtype=int)), view.object_index)
         return grasps
 
     outs, first = [], None
@@ -209,9 +214,15 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
     if shown:
         from hgc.eval.pictures import view_pictures
 
-        out["pictures"] = [str(p) for i, grasps in sorted(shown.items())
+        out["pictures"] = [str(p) for i, (grasps, labels) in sorted(shown.items())
                            for p in view_pictures(scene_root, "test", i, grasps, hand, cfg.scenes.table_half_extent,
-                                                  pictures_dir, library_root)]
+                                                  pictures_dir, library_root, labels if segment else None)]
+    if cfg.evaluate.replays and result["attempts"]:
+        from hgc.eval.replay import replay_examples
+
+        mode, friction = protocols[0]
+        out["replays"] = [str(p) for p in replay_examples(result["attempts"], store, library, hand,
+                                                          cfg.scenes.table_half_extent, pictures_dir, mode, friction)]
     if export:
         from hgc.eval.export import export_attempts
 
@@ -265,13 +276,16 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
     storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
     settings = cfg.to_dict()["evaluate"]  # what it ran with (the planner's budget, ...)
     for n, out in enumerate(outs):
-        out["scene_root"] = scene_root
+        out["scene_root"] = str(Path(scene_root).resolve())  # what hgc replay rebuilds an attempt's scene from
+        out["library_root"] = str(Path(library_root).resolve())
+        out["table_half_extent"] = cfg.scenes.table_half_extent
         out["evaluate"] = settings
         params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"],
                   "views": out["views"], "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "",
                   "mode": out["mode"], "friction": out["friction"] if out["friction"] is not None else "as built",
                   "evaluate": settings}
-        files = [] if n else ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])]
+        files = [] if n else ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])] \
+            + [(p, "replays") for p in out.get("replays", [])]
         out["mlflow_run_id"] = _track(tracking_uri, method, params, out, files)
     first = dict(outs[0])
     if len(outs) > 1:

@@ -144,8 +144,8 @@ def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: 
     from flows.evaluate import write_results
     from hgc.eval.cloud_selection import CloudView, select_on_cloud
     from hgc.eval.export import grasp_triples
+    from hgc.eval.hand_render import cloud_hands_picture
     from hgc.eval.methods import evaluation_predictor, evaluation_scorer
-    from hgc.eval.pictures import cloud_grasps_figure
     from hgc.hand import load_hand
     from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth
     from hgc.model.from_depth import cloud_with_pixels
@@ -175,7 +175,10 @@ def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: 
                         cluster=labels[ranked_set.point_indices], cloud=cloud, cloud_cluster=labels,
                         joint_names=np.array(hand.joint_names, dtype=str))
     best = ranked_set.select(np.arange(min(top, k)))
-    picture = cloud_grasps_figure(cloud, best, hand, out / "grasps.png", max_grasps=top, camera_pose=pose)
+    title = (f"{len(cloud)} points, objects: {source.split(' (')[0]}; best {len(best)} of {k} that passed "
+             "(rank. type score, cluster)")
+    picture = cloud_hands_picture(cloud, labels, best, hand, out / "grasps.png", pose, max_grasps=top, title=title,
+                                  label_name="cluster")
     result = {"depth": str(depth), "intrinsics": intrinsics, "camera_pose": str(camera_pose),
               "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "objects": source,
               "ranker": ev.ranker,

@@ -16,7 +16,6 @@ what the network proposed.
 from __future__ import annotations
 
 import argparse
-import io
 import time
 from pathlib import Path
 
@@ -29,26 +28,12 @@ from hgc.eval.scene_export import cloud_colours, export_cloud_ply, export_scene,
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.io.scenes import SceneStore
-from hgc.labels.figures import TYPE_COLOURS
 from hgc.objects import ObjectLibrary
 from hgc.sim.drop import scene_mjcf
 from hgc.sim.hand_state import HandIndex
 from hgc.sim.render import render_views, save_png
 from hgc.sim.scene_grasp import HAND_PARK
 
-CLOUD_FIGSIZE = (12.0, 6.0)  # inches of the cloud figure (two 3-D panels side by side)
-CLOUD_DPI = 100  # the cloud PNG is CLOUD_FIGSIZE * CLOUD_DPI pixels
-# Colours of the cloud PNG's palette: a third of the RGB file's size (~140 kB instead of ~470 kB);
-# the few pure colours of the hands and the legend keep their value (within a few levels, tested).
-PNG_COLOURS = 128
-CLOUD_VIEWS = [(35.0, -60.0), (90.0, -90.0)]  # (elevation, azimuth) deg of the panels: oblique and from above
-CLOUD_MAX_POINTS = 10000  # points drawn at most (an even subsample: keeps the PNG small and the plot quick)
-CLOUD_CMAP = "Greys"  # points shaded by height: table light, objects darker
-CLOUD_SHADE = (-0.15, 0.12)  # m, heights mapped to the ends of CLOUD_CMAP
-OBJECT_Z = 0.005  # m, points higher than this above the table top are on objects (they set the zoom)
-ZOOM_MARGIN = 0.03  # m, shown around the hands and the object points; the table beyond is clipped
-HAND_LINE_WIDTH = 2.0  # points, the palm face and finger sticks (wide enough for pixels of the pure type colour)
-TIP_SIZE = 18  # points^2, fingertip markers
 SCENE_TILE = 320  # px, side of one rendered tile
 SCENE_DISTANCE = 0.55  # m, camera distance from the grasp (the hand, ~24 cm long, and its neighbours)
 SIDE_VIEW = (90.0, -20.0)  # deg: second row = the first view's azimuth turned by this, at this elevation
@@ -56,113 +41,9 @@ LABEL_RGB = (255, 255, 255)  # tile caption colour
 CLOUD_GRASPS = 10  # grasps drawn on the cloud picture of view_pictures
 
 
-# --------------------------------------------------------------------------- the hand as lines
-FACE_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], float)  # a closed rectangle, x half sides
-
-
-def hand_skeleton(hand: Hand, palm_pose: np.ndarray, joints: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
-    """The hand at one configuration as polylines: the palm as the face of its largest box that
-    looks along the approach axis, each finger as a stick through its joints to the fingertip.
-
-    Args: palm_pose: (4, 4) float, palm -> world (m). joints: (20,) float rad, ``hand.joint_names`` order.
-    Returns: polylines, each (P, 3) float m, world; fingertips (5, 3) float m, world, thumb first.
-    """
-    desc = hand.description
-    palm_pose, q = np.asarray(palm_pose, float)[None], hand.couple(joints)[None]
-    links = hand.link_poses(palm_pose, q)[0]
-    tips = hand.fingertip_positions(palm_pose, q)[0]
-    palm_geoms = desc.links[0].geoms  # the root link's geoms come first in geom order
-    boxes = [i for i, g in enumerate(palm_geoms) if g.kind == "box"]
-    lines = []
-    if boxes:
-        b = max(boxes, key=lambda i: float(np.prod(palm_geoms[i].size)))
-        T, size = hand.geom_poses(palm_pose, q)[0, b], np.asarray(palm_geoms[b].size, float)
-        toward = T[:3, :3].T @ (palm_pose[0, :3, :3] @ hand.approach_axis)  # approach axis in the box frame
-        n = int(np.argmax(np.abs(toward)))
-        u, v = [a for a in range(3) if a != n]
-        local = np.zeros((len(FACE_CORNERS), 3))
-        local[:, [u, v]] = FACE_CORNERS * size[[u, v]]
-        local[:, n] = np.sign(toward[n]) * size[n]
-        lines.append(local @ T[:3, :3].T + T[:3, 3])
-    for f, (name, _) in enumerate(desc.fingertips):
-        chain, i = [], hand.link_names.index(name)
-        while i > 0:  # up the finger to the palm (the root link, whose origin is not a joint)
-            chain.append(links[i, :3, 3])
-            i = desc.links[i].parent
-        lines.append(np.vstack([np.stack(chain[::-1]), tips[f]]))
-    return lines, tips
-
-
+# --------------------------------------------------------------------------- figures
 def _grasp_label(hand: Hand, grasps: GraspSet, r: int) -> str:
     return f"{r + 1}. {hand.type_names[int(grasps.types[r])]}  {float(grasps.scores[r]):.2f}"
-
-
-# --------------------------------------------------------------------------- figures
-def cloud_grasps_figure(points: np.ndarray, grasps: GraspSet, hand: Hand, out_path: str | Path,
-                        max_grasps: int = 10, camera_pose: np.ndarray | None = None) -> Path:
-    """A PNG of the cloud with the hand drawn as lines at the best ``max_grasps`` grasps (two viewpoints).
-
-    Kept for ``flows.predict`` until it calls ``hgc.eval.hand_render.cloud_hands_picture`` (the
-    hand's real geometry, what ``view_pictures`` draws); then this and ``hand_skeleton`` can go.
-
-    Args:
-        points: (N, 3) float m, world frame, the observed cloud.
-        grasps: world-frame grasps, best first (``GraspPredictor.predict``).
-        out_path: the PNG, ``CLOUD_FIGSIZE * CLOUD_DPI`` pixels.
-        camera_pose: (4, 4) float camera -> world of the view: the first panel looks from its
-            side (the cloud is seen as observed); None = ``CLOUD_VIEWS[0]``.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.lines import Line2D
-    from mpl_toolkits.mplot3d.art3d import Line3DCollection
-
-    pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    shown = pts[:: max(1, int(np.ceil(len(pts) / CLOUD_MAX_POINTS)))]
-    k = min(int(max_grasps), len(grasps))
-    palms = grasps.palm_poses()[:k]
-    drawn = [hand_skeleton(hand, palms[r], grasps.joints[r]) for r in range(k)]
-    lines, tips = [d[0] for d in drawn], [d[1] for d in drawn]
-    on_objects = shown[shown[:, 2] > OBJECT_Z]
-    extent = np.vstack([on_objects if len(on_objects) else shown] + [np.vstack(g) for g in lines])
-    centre = (extent.max(0) + extent.min(0)) / 2
-    half = (extent.max(0) - extent.min(0)).max() / 2 + ZOOM_MARGIN
-    views = list(CLOUD_VIEWS)
-    if camera_pose is not None:
-        eye = np.asarray(camera_pose)[:3, 3] - centre
-        views[0] = (float(np.degrees(np.arctan2(eye[2], np.linalg.norm(eye[:2])))),
-                    float(np.degrees(np.arctan2(eye[1], eye[0]))))
-    fig = plt.figure(figsize=CLOUD_FIGSIZE, dpi=CLOUD_DPI)
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.95, wspace=0.0)
-    for p, (elev, azim) in enumerate(views):
-        ax = fig.add_subplot(1, len(views), p + 1, projection="3d")
-        ax.scatter(*shown.T, s=0.5, c=shown[:, 2], cmap=CLOUD_CMAP, vmin=CLOUD_SHADE[0], vmax=CLOUD_SHADE[1],
-                   depthshade=False, axlim_clip=True)
-        for r in range(k):
-            colour = TYPE_COLOURS[int(grasps.types[r])]
-            ax.add_collection3d(Line3DCollection(lines[r], colors=colour, linewidths=HAND_LINE_WIDTH))
-            ax.scatter(*tips[r].T, s=TIP_SIZE, c=colour, depthshade=False)
-        for axis, (lo, hi) in zip("xyz", zip(centre - half, centre + half, strict=True), strict=True):
-            getattr(ax, f"set_{axis}lim")(lo, hi)
-        ax.set_box_aspect((1, 1, 1), zoom=1.25)  # equal axis ranges: the hand keeps its proportions
-        ax.view_init(elev=elev, azim=azim)
-        ax.set_axis_off()
-    handles = [Line2D([], [], color=TYPE_COLOURS[int(grasps.types[r])], lw=3, label=_grasp_label(hand, grasps, r))
-               for r in range(k)]
-    if handles:
-        fig.legend(handles=handles, loc="upper left", fontsize=8, title="rank. type score", title_fontsize=8)
-    fig.suptitle(f"{len(pts)} points, best {k} of {len(grasps)} grasps", fontsize=10)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=CLOUD_DPI)
-    plt.close(fig)
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    image = Image.open(buffer).convert("RGB")
-    image.quantize(colors=PNG_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(
-        out_path, optimize=True)
-    return out_path
 
 
 def _camera_angles(camera_pose: np.ndarray) -> tuple[float, float]:
@@ -237,7 +118,7 @@ def point_scores(predictor, points: np.ndarray) -> np.ndarray:
 
 
 def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps, hand: Hand,
-                  table_half_extent: float, out_dir: str | Path, library_root=None) -> list[Path]:
+                  table_half_extent: float, out_dir: str | Path, library_root=None, labels=None) -> list[Path]:
     """Every picture of one stored view and its grasps (see the module docstring for the files).
 
     Args:
@@ -248,6 +129,8 @@ def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps,
         table_half_extent: m (``scenes.table_half_extent``). out_dir: folder, created.
         library_root: the data directory of the scene's object library when it is not
             ``root`` (evaluation scenes of ``--objects-dir`` meshes); None = ``root``.
+        labels: (N,) int the cloud picture's colours per point, clusters (``evaluate.segmentation``
+            clusters; -1 = none); None = the view's stored ``object_index``.
     Returns: [cloud PNG, scene PNG, GLB, PLY].
     """
     view = SceneStore(root, split).view(view_index)
@@ -260,10 +143,12 @@ def view_pictures(root, split: str | None, view_index: int, predictor_or_grasps,
     v = int(view_index)
     lib = root if library_root is None else library_root
     shown = min(CLOUD_GRASPS, len(grasps))
+    name = "object" if labels is None else "cluster"
     title = (f"{view.view_id}: {len(view.points)} points, best {shown} of {len(grasps)} grasps "
-             "(rank. type score, object)")
-    return [cloud_hands_picture(view.points, view.object_index, grasps, hand, out / f"grasps_cloud_{v}.png",
-                                view.camera_pose, max_grasps=CLOUD_GRASPS, title=title),
+             f"(rank. type score, {name})")
+    return [cloud_hands_picture(view.points, view.object_index if labels is None else labels, grasps, hand,
+                                out / f"grasps_cloud_{v}.png", view.camera_pose, max_grasps=CLOUD_GRASPS,
+                                title=title, label_name=name),
             scene_grasps_figure(lib, view, grasps, hand, table_half_extent, out / f"grasps_scene_{v}.png"),
             export_scene(lib, view, grasps, hand, out / f"scene_{v}.glb", table_half_extent=table_half_extent),
             export_cloud_ply(view.points, cloud_colours(len(view.points), scores), out / f"cloud_{v}.ply")]

@@ -1,4 +1,4 @@
-"""Pictures of predicted grasps: the cloud figure, the MuJoCo scene figure, the GLB scene and the PLY cloud.
+"""Pictures of predicted grasps: the MuJoCo scene figure, the GLB scene and the PLY cloud.
 
 One stored view built in code: a box and a cylinder resting on the table, their sampled
 surfaces plus a table patch as the cloud, and two top-down grasps of different types above
@@ -15,10 +15,7 @@ from PIL import Image
 from hgc.config import load_config
 from hgc.eval.hand_render import TILE_WIDTH, label_rgba
 from hgc.eval.pictures import (
-    CLOUD_DPI,
-    CLOUD_FIGSIZE,
     SCENE_TILE,
-    cloud_grasps_figure,
     scene_grasps_figure,
     view_pictures,
 )
@@ -86,20 +83,6 @@ def hue_pixels(img: np.ndarray, type_index: int) -> int:
     c = int(np.argmax(type_rgba([type_index])[0, :3]))
     others = [i for i in range(3) if i != c]
     return int(np.sum((img[..., c] > img[..., others[0]] + 40) & (img[..., c] > img[..., others[1]] + 40)))
-
-
-def test_cloud_figure_draws_the_grasps_in_their_type_colours(scene, tmp_path):
-    root, hand, view, grasps = scene
-    path = cloud_grasps_figure(view.points, grasps, hand, tmp_path / "cloud.png", camera_pose=view.camera_pose)
-    img = rgb(path)
-    assert img.shape == (CLOUD_FIGSIZE[1] * CLOUD_DPI, CLOUD_FIGSIZE[0] * CLOUD_DPI, 3)
-    assert img.var() > 0
-    top_view = img[:, img.shape[1] // 2:]  # the second panel: no legend there
-    assert all(has_colour(top_view, type_rgba([t])[0]) for t in TYPES)
-    one = rgb(cloud_grasps_figure(view.points, grasps, hand, tmp_path / "one.png", max_grasps=1))
-    assert has_colour(one, type_rgba([TYPES[0]])[0]) and not has_colour(one, type_rgba([TYPES[1]])[0])
-    empty = rgb(cloud_grasps_figure(view.points, GraspSet.empty(), hand, tmp_path / "empty.png"))
-    assert empty.var() > 0 and not any(has_colour(empty, type_rgba([t])[0]) for t in range(5))
 
 
 def test_scene_figure_one_tile_per_grasp_with_the_hand_in_view(scene, tmp_path):

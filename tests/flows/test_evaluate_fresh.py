@@ -18,7 +18,8 @@ def test_evaluate_on_new_scenes_builds_the_library_it_needs(repo_root, tmp_path)
     out = tmp_path / "r.json"
     r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--method", "random",
                         "--seed", "5", "--scenes", "1", "--data-dir", str(data), "--tracking-uri",
-                        f"sqlite:///{tmp_path}/mlflow.db", "--set", "evaluate.pictures=0", "--out", str(out)],
+                        f"sqlite:///{tmp_path}/mlflow.db", "--set", "evaluate.pictures=0",
+                        "--set", "evaluate.replays=false", "--out", str(out)],
                        cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     assert "no object library; building" in r.stdout

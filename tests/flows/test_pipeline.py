@@ -231,7 +231,7 @@ def check_training_run(uri: str) -> None:
     assert [v.version for v in versions] == ["1"] or [int(v.version) for v in versions] == [1]
 
 
-FEW = ["--set", "evaluate.pictures=0"]  # pictures: the hgc run's only (checked in check_tracking_ui)
+FEW = ["--set", "evaluate.pictures=0", "--set", "evaluate.replays=false"]  # the hgc run's only (check_tracking_ui)
 PROTOCOLS = ["--mode", "approach,dexgraspbench", "--friction", "1.0,0.2"]  # 4 protocols, the same grasps
 # (method, extra options) of flows.evaluate on the smoke job's data: the default run checks the
 # trained model, the oracle under 4 protocols, and the oracle on new scenes (labelled on demand);
@@ -356,6 +356,8 @@ def check_tracking_ui(uri: str) -> None:
         assert runs and all("success_rate" in r.data.metrics for r in runs)
         pictures = {a.path for r in runs for a in client.list_artifacts(r.info.run_id, "pictures")}
         assert any(p.endswith(".png") for p in pictures) and any(p.endswith(".glb") for p in pictures), pictures
+        replays = {a.path for r in runs for a in client.list_artifacts(r.info.run_id, "replays")}
+        assert any(p.endswith(".gif") for p in replays), replays  # an attempt to watch
     finally:
         os.killpg(ui.pid, signal.SIGTERM)
         ui.wait(timeout=30)
