@@ -116,6 +116,7 @@ evaluate:
   segmentation: simulator  # objects for the per-object choice: simulator (stored) or clusters (from the cloud: plane + DBSCAN)
   table_distance: 0.006    # m above the fitted table plane that is still table (clusters)
   cluster_radius: 0.006    # m, DBSCAN neighbourhood (clusters)
+  cluster_split: 0.14      # m: longer clusters (touching objects) are cut by k-means; 0 = never
   sampler_per_object: 96   # cloud-sampler candidates per seen object
   graspit_proposals: 360   # per scene (paper: 360)
   graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)

@@ -122,7 +122,7 @@ def cloud_labels(cfg: Config, cloud: np.ndarray, pixels: np.ndarray, shape: tupl
     from hgc.geometry.segmentation import segment_objects
 
     ev = cfg.evaluate
-    return (segment_objects(cloud, ev.table_distance, ev.cluster_radius, seed=seed),
+    return (segment_objects(cloud, ev.table_distance, ev.cluster_radius, seed=seed, split=ev.cluster_split),
             "clusters (hgc.geometry.segmentation: table plane by RANSAC, DBSCAN above it)")
 
 

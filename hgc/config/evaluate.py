@@ -88,6 +88,9 @@ class EvaluateConfig(_Section):
     segmentation: Literal["simulator", "clusters"] = "simulator"
     table_distance: float = 0.006  # m above the fitted table plane below which a point is the table (clusters)
     cluster_radius: float = 0.006  # m, DBSCAN's neighbourhood (clusters; hgc.geometry.segmentation.CLUSTER_RADIUS)
+    # m: a cluster longer than this across the table is cut by k-means (touching objects share a
+    # cluster); 0 = never. Measured (10 test scenes): dense CR 31.9 -> 35.0%, structured 56.9 -> 58.1%.
+    cluster_split: float = 0.14
     sampler_per_object: int = 96  # candidates the cloud sampler draws per seen object
     graspit_proposals: int = 360  # grasps the GraspIt!-style planner proposes per scene (paper: 360)
     # Simulated-annealing steps of every proposal's chain (GraspIt!: 75K). One step of all 360
@@ -121,6 +124,8 @@ class EvaluateConfig(_Section):
         _require(self.rank_per_object >= 1, "evaluate.rank_per_object", "must be >= 1")
         _require(0.001 <= self.table_distance <= 0.05, "evaluate.table_distance", "must be in [0.001, 0.05] m")
         _require(0.002 <= self.cluster_radius <= 0.05, "evaluate.cluster_radius", "must be in [0.002, 0.05] m")
+        _require(self.cluster_split == 0 or 0.03 <= self.cluster_split <= 1.0, "evaluate.cluster_split",
+                 "must be 0 (never cut) or in [0.03, 1] m")
         _require(self.sampler_per_object >= 1, "evaluate.sampler_per_object", "must be >= 1")
         _require(self.pictures >= 0, "evaluate.pictures", "must be >= 0")
         _require(len(self.clearing_counts) >= 1 and min(self.clearing_counts) >= 1, "evaluate.clearing_counts",

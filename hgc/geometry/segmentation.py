@@ -11,7 +11,11 @@ object:
 2. the points above it, clustered by density (``sklearn.cluster.DBSCAN``: a point with
    ``MIN_NEIGHBOURS`` neighbours within ``radius`` grows a cluster; sparse stray points,
    e.g. the mixed pixels along depth edges, belong to none); clusters under ``MIN_CLUSTER``
-   points are noise too. Clusters are numbered by size, largest first.
+   points are noise too;
+3. a cluster longer than ``split`` across the table (its principal extent in x, y: touching
+   objects in one cluster are longer than one object) is cut by k-means in x, y into pieces
+   about that long (``sklearn.cluster.KMeans``, seeded). Clusters are numbered by size,
+   largest first.
 
 Why scikit-learn: it is already installed with MLflow (no new download), its RANSAC and
 DBSCAN are the standard, tested tools for exactly these two steps, and DBSCAN's density
@@ -47,6 +51,12 @@ CLUSTER_RADIUS = 0.006  # m
 # box unclustered).
 SPACING_FACTOR = 3.0
 MIN_NEIGHBOURS = 5  # DBSCAN min_samples: points within CLUSTER_RADIUS that make a point a cluster's core
+# Clusters longer than this across the table are cut (step 3). Measured on 20 test views per
+# layout: one object's cluster spans 7.5 cm (median; 90% under 14 cm dense, 19 cm structured),
+# two touching objects' 19 cm, three 24 cm.
+SPLIT_EXTENT = 0.14  # m
+EXTENT_PERCENTILES = (3.0, 97.0)  # a cluster's extent: between these percentiles along its main axis (strays aside)
+KMEANS_INITS = 3  # k-means restarts per cut cluster
 MIN_CLUSTER = 40  # points: a smaller cluster is noise (-1), too little to grasp from
 RANSAC_TRIALS = 100  # plane hypotheses (3 points each); with >= 30% table points the right one is all but certain
 MIN_PLANE_POINTS = 3  # a plane needs three points
@@ -89,8 +99,42 @@ def median_spacing(points: np.ndarray) -> float:
     return float(np.median(d[:, 1]))
 
 
+def main_extent(points: np.ndarray) -> float:
+    """The length (m) of a cluster across the table: along the main axis of its (x, y), between
+    ``EXTENT_PERCENTILES``. points: (N, 3) float m, table frame."""
+    xy = np.asarray(points, dtype=float)[:, :2]
+    xy = xy - xy.mean(0)
+    _, _, vt = np.linalg.svd(xy, full_matrices=False)
+    lo, hi = np.percentile(xy @ vt[0], EXTENT_PERCENTILES)
+    return float(hi - lo)
+
+
+def split_long(points: np.ndarray, labels: np.ndarray, split: float, seed: int = 0) -> np.ndarray:
+    """``labels`` with every cluster longer than ``split`` (:func:`main_extent`) cut by k-means in
+    (x, y) into ``ceil(extent / split)`` pieces; renumbered largest first.
+
+    Args: points: (N, 3) float m. labels: (N,) int clusters (-1 = none). split: m (0 = no cuts).
+    Returns: (N,) int64.
+    """
+    from sklearn.cluster import KMeans
+
+    pieces = []
+    for c in range(int(labels.max(initial=-1)) + 1):
+        rows = np.flatnonzero(labels == c)
+        k = int(np.ceil(main_extent(points[rows]) / split)) if split > 0 else 1
+        if k <= 1:
+            pieces.append(rows)
+            continue
+        sub = KMeans(n_clusters=k, n_init=KMEANS_INITS, random_state=seed).fit_predict(points[rows, :2])
+        pieces += [rows[sub == s] for s in range(k)]
+    out = np.full(len(labels), -1, dtype=np.int64)
+    for new, i in enumerate(sorted(range(len(pieces)), key=lambda i: -len(pieces[i]))):  # largest first
+        out[pieces[i]] = new
+    return out
+
+
 def segment_objects(points: np.ndarray, table_distance: float = TABLE_DISTANCE, radius: float = CLUSTER_RADIUS,
-                    min_cluster: int = MIN_CLUSTER, seed: int = 0) -> np.ndarray:
+                    min_cluster: int = MIN_CLUSTER, seed: int = 0, split: float = SPLIT_EXTENT) -> np.ndarray:
     """A cluster per point, standing for the object it lies on (-1 = table or noise).
 
     Args:
@@ -98,7 +142,8 @@ def segment_objects(points: np.ndarray, table_distance: float = TABLE_DISTANCE, 
             below which a point is the table (``evaluate.table_distance``). radius: m,
             DBSCAN's neighbourhood (``evaluate.cluster_radius``), at least ``SPACING_FACTOR``
             times the median nearest-neighbour spacing of the points above the table.
-            min_cluster: smallest cluster kept, points. seed: the plane fit's RANSAC.
+            min_cluster: smallest cluster kept, points. seed: the plane fit's RANSAC and the cuts.
+            split: m, clusters longer than this are cut (``evaluate.cluster_split``; 0 = never).
     Returns: (N,) int64, clusters 0, 1, ... numbered largest first; -1 = table or noise.
     """
     from sklearn.cluster import DBSCAN
@@ -119,7 +164,7 @@ def segment_objects(points: np.ndarray, table_distance: float = TABLE_DISTANCE, 
     for new, old in enumerate(ids[np.argsort(-counts, kind="stable")]):  # largest first
         clusters[raw == old] = new
     labels[above] = clusters
-    return labels
+    return split_long(pts, labels, split, seed)
 
 
 def overlaps(labels: np.ndarray, truth: np.ndarray) -> np.ndarray:

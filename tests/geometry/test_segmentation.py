@@ -3,7 +3,14 @@
 import numpy as np
 
 from hgc.eval.protocol import target_of
-from hgc.geometry.segmentation import fit_table_plane, segment_objects, segmentation_agreement
+from hgc.geometry.segmentation import (
+    SPLIT_EXTENT,
+    fit_table_plane,
+    main_extent,
+    segment_objects,
+    segmentation_agreement,
+    split_long,
+)
 
 SPACING = 0.003  # m between the synthetic cloud's points (the views': ~3 mm)
 
@@ -74,12 +81,27 @@ def test_two_boxes_apart_are_two_clusters_and_the_table_is_none():
     assert agreement == {"objects": 2, "clusters": 2, "merged": 0, "split": 0, "missed": 0, "exact": 2}
 
 
-def test_touching_boxes_merge_and_the_agreement_says_so():
+def test_touching_boxes_merge_and_the_cut_of_a_long_cluster_parts_them():
     rng = np.random.default_rng(2)
-    points, truth = scene(rng, gap=0.002)
-    labels = segment_objects(points)
-    agreement = segmentation_agreement(labels, truth)
-    assert agreement["clusters"] == 1 and agreement["merged"] == 2 and agreement["exact"] == 0
+    points, truth = scene(rng, gap=0.002)  # 10 + 8 cm long boxes 2 mm apart: one cluster of 18 cm
+    merged = segmentation_agreement(segment_objects(points, split=0.0), truth)
+    assert merged["clusters"] == 1 and merged["merged"] == 2 and merged["exact"] == 0
+    labels = segment_objects(points)  # SPLIT_EXTENT 14 cm: cut in two, by k-means (where the points' mass
+    assert len(np.unique(labels[labels >= 0])) == 2  # parts them, not at the gap: each box is most of one piece)
+    majority = [np.bincount(labels[(truth == o) & (labels >= 0)]).argmax() for o in (0, 1)]
+    assert majority[0] != majority[1]
+    assert main_extent(points[truth == 0]) < SPLIT_EXTENT < main_extent(points[truth >= 0])
+
+
+def test_a_cut_gives_pieces_no_longer_than_the_split_and_keeps_short_clusters():
+    rng = np.random.default_rng(5)
+    long_box = box_surface((0.0, 0.0, 0.0), (0.15, 0.02, 0.02), rng)  # 30 cm: three pieces of 10 cm
+    short = box_surface((0.0, 0.1, 0.0), (0.03, 0.03, 0.02), rng)
+    points = np.vstack([long_box, short])
+    labels = split_long(points, np.r_[np.zeros(len(long_box), int), np.ones(len(short), int)], SPLIT_EXTENT)
+    assert len(np.unique(labels[:len(long_box)])) == 3 and len(np.unique(labels[len(long_box):])) == 1
+    assert all(main_extent(points[labels == c]) <= SPLIT_EXTENT for c in np.unique(labels))
+    assert np.array_equal(split_long(points, labels, 0.0), labels)  # 0: no cuts
 
 
 def test_a_split_object_is_counted_split():
