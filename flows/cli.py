@@ -78,8 +78,8 @@ def run_main(main: Callable[[StageArgs], object], parser: argparse.ArgumentParse
     """Parse, run ``main`` and turn any failure into one line on stderr and exit code 1.
 
     With ``temporary_api``, a temporary Prefect server that the flows start (no Prefect API
-    named: ``PREFECT_API_URL``, the profile) dies with this process, even on SIGKILL
-    (``flows.prefect_server``).
+    named: ``PREFECT_API_URL``, the profile) dies with this process, even on SIGKILL, and at a
+    normal exit is stopped only once it has recorded the run (``flows.prefect_server``).
     Set ``HGC_TRACEBACK=1`` to see the full traceback (also in Prefect's console log lines,
     which otherwise show a failed task's or flow's message without it; the Prefect UI keeps it).
     """

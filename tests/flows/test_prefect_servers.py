@@ -106,15 +106,50 @@ def test_serve_stops_the_server_it_started(repo_root, tmp_path):
     assert url not in view.stdout  # the profile no longer names the stopped server
 
 
+# A flow of many quick tasks behind hgc's command line (flows.cli.run_main: no API named, so a
+# temporary server that dies with it): its last task-run events reach the server just before
+# the server is stopped.
+QUICK_TASKS = 30
+QUICK_FLOW = f"""
+from prefect import flow, task
+from flows.cli import make_parser, run_main
+
+@task
+def echo(i):
+    return i
+
+@flow(name="quick-tasks")
+def quick():
+    return sum(f.result() for f in [echo.submit(i) for i in range({QUICK_TASKS})])
+
+raise SystemExit(run_main(lambda args: print("sum", quick()), make_parser("quick", "many quick tasks")))
+"""
+
+
+def _recorded_task_states(prefect_home, flow_name: str) -> list[str]:
+    """State types of the task runs the server recorded for the last run of ``flow_name`` (read
+    from the temporary server's SQLite database, ``PREFECT_HOME/prefect.db``)."""
+    import sqlite3
+
+    with sqlite3.connect(prefect_home / "prefect.db") as db:
+        (run,) = db.execute("SELECT flow_run.id FROM flow_run JOIN flow ON flow.id = flow_run.flow_id "
+                            "WHERE flow.name = ? ORDER BY flow_run.created DESC LIMIT 1", (flow_name,)).fetchone()
+        return [r[0] for r in db.execute("SELECT state_type FROM task_run WHERE flow_run_id = ?", (run,))]
+
+
 def test_an_offline_flow_prints_no_error_from_its_temporary_server(repo_root, tmp_path):
     """The temporary server hgc starts has Prefect's telemetry off (flows.prefect_server):
     on this machine without internet a flow's log holds no ERROR line (it held one, from
-    prefect.server.services.telemetry, per server); its server carries the setting."""
+    prefect.server.services.telemetry, per server); its server carries the setting.
+
+    The flow has many quick tasks: its server is stopped only once it has recorded them. It was
+    stopped (SIGTERM) while it still wrote the task runs from the flow's last events, which logged
+    ERROR lines (sqlalchemy CancelledError tracebacks, from its task-run recorder) in every such
+    run and lost most of the task runs. (A real stage, flows.objects, runs in the test above.)"""
     env = _fresh_env(tmp_path)
     env.pop("PREFECT_SERVER_ANALYTICS_ENABLED", None)  # the tests' own setting off: hgc's must do it
     env["PREFECT_LOGGING_LEVEL"] = "INFO"  # every line, as a user sees them
-    proc = subprocess.Popen([sys.executable, "-m", "flows.objects", "--config", "conf/smoke.yaml", "--data-dir",
-                             str(tmp_path / "data")], cwd=repo_root, env=env, stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-c", QUICK_FLOW], cwd=repo_root, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     deadline = time.time() + WAIT_S
     while not (servers := _server_children(proc.pid)) and proc.poll() is None and time.time() < deadline:
@@ -126,3 +161,4 @@ def test_an_offline_flow_prints_no_error_from_its_temporary_server(repo_root, tm
     assert proc.returncode == 0, out[-2000:]
     assert servers, "no temporary Prefect server was seen"
     assert "Starting temporary server" in out and "ERROR" not in out, out[-3000:]
+    assert _recorded_task_states(tmp_path / "prefect-home", "quick-tasks") == ["COMPLETED"] * QUICK_TASKS
