@@ -123,7 +123,7 @@ evaluate:
   clearing_scenes: 2       # per (layout, object count)
   clearing_counts: [4, 8, 12]
   pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run
-  replays: true            # GIFs of the first lifted and first dropped attempt into the MLflow run (hgc replay: any)
+  replays: true            # GIFs of the first lifted and first dropped (or failed) attempt into the MLflow run (hgc replay: any)
 evaluator:                 # the grasp evaluator: P(lift | cloud around a grasp, type) (python -m flows.train_evaluator)
   num_points: 128          # cloud points per grasp's hand-frame crop
   width: 128

@@ -26,7 +26,7 @@ grasp figures and per type), the grasps as pre-grasp / grasp / squeeze triples (
 beside the JSON, ``hgc.eval.export``), and logs an MLflow run (experiment
 ``hgc-evaluate``) with both as artifacts, and pictures of the first ``evaluate.pictures``
 views' executed grasps (``hgc.eval.pictures``; beside the JSON in ``<out>-pictures/``) and, with
-``evaluate.replays``, GIFs of the first lifted and the first dropped attempt (``hgc.eval.replay``;
+``evaluate.replays``, GIFs of the first lifted and the first dropped (or else failed) attempt (``hgc.eval.replay``;
 watch any other with ``hgc replay <out> --attempt N``). ``evaluate.segmentation=clusters``
 chooses per cluster found in the cloud instead of per stored object (``hgc.geometry.segmentation``).
 ``--clearing`` runs the sequential clearing mode
@@ -166,6 +166,14 @@ def memoized(propose):
     return once
 
 
+def replayed_outcomes(attempts) -> tuple[str, ...]:
+    """The outcomes whose first attempt an evaluation replays: lifted and dropped, or, with no
+    drop, the first failure there was (a collision, no contact, ...)."""
+    seen = [a.outcome for a in attempts]
+    failed = "dropped" if "dropped" in seen else next((o for o in seen if o != "lifted"), None)
+    return ("lifted",) + ((failed,) if failed else ())
+
+
 @task(task_run_name="evaluate-{method}")
 def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
                   scenes: int | None, seed: int, export: str | None, pictures_dir: str,
@@ -222,7 +230,8 @@ def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, 
 
         mode, friction = protocols[0]
         out["replays"] = [str(p) for p in replay_examples(result["attempts"], store, library, hand,
-                                                          cfg.scenes.table_half_extent, pictures_dir, mode, friction)]
+                                                          cfg.scenes.table_half_extent, pictures_dir, mode, friction,
+                                                          replayed_outcomes(result["attempts"]))]
     if export:
         from hgc.eval.export import export_attempts
 

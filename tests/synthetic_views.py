@@ -1,4 +1,4 @@
-"""Labelled views built in code for the model and training tests (no simulation).
+"""Views built in code for the model, training and picture tests (no simulation).
 
 A view is a table patch and one box; the box's top points are graspable with a top-down
 grasp of type 0, its side points with a side grasp of type 4 aimed at the box's axis.
@@ -64,3 +64,40 @@ def write_synthetic_store(root, codec: GraspCodec, scenes: int, views_per_scene:
         sid = f"{split}-{s:05d}"
         views = [synthetic_view(codec, rng, n, sid, f"{sid}-v{v}") for v in range(views_per_scene)]
         write_scene_batch(root, split, s, views)
+
+
+def write_resting_pair_view(root, xs: tuple[float, float], points: int, camera_pose: np.ndarray) -> list:
+    """A stored test view (``test-00000-v0``) of the smoke config's box and cylinder resting on the
+    table at x = ``xs`` (m), each seen as ``points`` surface samples, with a table patch of as many
+    (object_index -1, 0, 1 in that order); builds the two-object library into ``root`` first.
+
+    Args: camera_pose: (4, 4) camera -> world of the view. Returns: the objects as (object_id, pose).
+    """
+    from pathlib import Path
+
+    import trimesh
+
+    from hgc.config import load_config
+    from hgc.objects import ObjectLibrary, build_library
+
+    cfg = load_config(Path(__file__).resolve().parents[1] / "conf" / "smoke.yaml",
+                      ["objects.families=[box, cylinder]", "objects.num_objects=2", "objects.test_fraction=0.0"])
+    build_library(cfg, root, seed=0)
+    lib = ObjectLibrary(root)
+    rng = np.random.default_rng(0)
+    objects, clouds = [], []
+    for oid, x in zip(lib.ids(), xs, strict=True):
+        mesh = lib.get(oid).mesh
+        pose = make_pose(np.eye(3), np.array([x, 0.0, -mesh.bounds[0, 2]]))  # resting on z = 0
+        objects.append((oid, pose))
+        clouds.append(trimesh.sample.sample_surface(mesh, points, seed=int(rng.integers(1 << 31)))[0] + pose[:3, 3])
+    table = np.c_[rng.uniform(-0.2, 0.2, (points, 2)), np.zeros(points)]
+    cloud = np.vstack([table, *clouds]).astype(np.float32)
+    n, nan = len(cloud), np.float32(np.nan)
+    view = SceneView(points=cloud, graspable=np.zeros((n, 5), bool), positions=np.full((n, 5, 3), nan),
+                     quaternions=np.full((n, 5, 4), nan), joints=np.full((n, 5, 20), nan),
+                     object_index=np.repeat(np.arange(-1, 2), points).astype(np.int16), objects=objects,
+                     camera_pose=np.asarray(camera_pose, float), labelled=np.zeros(n, bool),
+                     scores=np.full((n, 5), nan), view_id="test-00000-v0", scene_id="test-00000")
+    write_scene_batch(root, "test", 0, [view])
+    return objects

@@ -102,7 +102,7 @@ class EvaluateConfig(_Section):
     # Views whose proposed grasps are drawn (cloud and scene PNGs, GLB, PLY: hgc.eval.pictures)
     # and logged to the evaluation's MLflow run; the first ones of the evaluated scenes.
     pictures: int = 1
-    # GIFs of the evaluation's first lifted and first dropped attempt (hgc.eval.replay), logged to
+    # GIFs of the evaluation's first lifted and first dropped (no drop: failed) attempt (hgc.eval.replay), logged to
     # its MLflow run beside the pictures; ~5-8 s each here. Any attempt: hgc replay RESULTS --attempt N.
     replays: bool = True
 

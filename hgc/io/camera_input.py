@@ -35,30 +35,37 @@ class CameraInputError(ValueError):
     """A bad depth image, intrinsics or camera pose; the message names what to change."""
 
 
+def _read_array(path: str | Path, option: str, what: str) -> tuple[np.ndarray, str]:
+    """(the values, "npy" or the PNG's mode) of the ``.npy`` or ``.png`` file given as ``option``;
+    ``what`` names what the option wants, for the error."""
+    path = Path(path)
+    if not path.is_file():
+        raise CameraInputError(f"{option} {path}: no such file")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        return np.load(path), "npy"
+    if suffix == ".png":
+        from PIL import Image
+
+        with Image.open(path) as im:
+            return np.asarray(im), im.mode
+    raise CameraInputError(f"{option} {path}: use {what}")
+
+
 def read_depth(path: str | Path, depth_scale: float | None = None) -> np.ndarray:
     """(H, W) float64 depth in metres from a ``.npy`` or ``.png`` file; invalid pixels 0.
 
     Args: depth_scale: m per stored unit (None: :data:`PNG_DEPTH_SCALE` for PNG,
         :data:`NPY_DEPTH_SCALE` for .npy).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise CameraInputError(f"--depth {path}: no such file")
-    suffix = path.suffix.lower()
-    if suffix == ".npy":
-        raw = np.load(path)
+    raw, mode = _read_array(path, "--depth", "a 16-bit .png or a .npy depth image")
+    if mode == "npy":
         scale = NPY_DEPTH_SCALE if depth_scale is None else depth_scale
-    elif suffix == ".png":
-        from PIL import Image
-
-        with Image.open(path) as im:
-            raw = np.asarray(im)
+    else:
         if raw.dtype == np.uint8:
             raise CameraInputError(f"--depth {path}: an 8-bit PNG holds no depth; write the sensor's 16-bit depth "
                                    "(uint16, e.g. millimetres) or a float .npy in metres")
         scale = PNG_DEPTH_SCALE if depth_scale is None else depth_scale
-    else:
-        raise CameraInputError(f"--depth {path}: use a 16-bit .png or a .npy depth image")
     if not scale > 0:
         raise CameraInputError(f"--depth-scale {scale}: must be > 0 (metres per stored unit, e.g. 0.001 for mm)")
     if raw.ndim == 3 and raw.shape[2] == 1:
@@ -77,22 +84,10 @@ def read_segmentation(path: str | Path, shape: tuple[int, int]) -> np.ndarray:
 
     Args: shape: (H, W) of the depth image the labels belong to.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise CameraInputError(f"--segmentation {path}: no such file")
-    suffix = path.suffix.lower()
-    if suffix == ".npy":
-        raw = np.load(path)
-    elif suffix == ".png":
-        from PIL import Image
-
-        with Image.open(path) as im:
-            if im.mode not in ("L", "I", "I;16", "I;16B", "P"):
-                raise CameraInputError(f"--segmentation {path}: a {im.mode} PNG; write one channel of object "
-                                       "ids (8- or 16-bit, 0 = no object)")
-            raw = np.asarray(im)
-    else:
-        raise CameraInputError(f"--segmentation {path}: use a .png or .npy image of object ids (0 = no object)")
+    raw, mode = _read_array(path, "--segmentation", "a .png or .npy image of object ids (0 = no object)")
+    if mode not in ("npy", "L", "I", "I;16", "I;16B", "P"):
+        raise CameraInputError(f"--segmentation {path}: a {mode} PNG; write one channel of object "
+                               "ids (8- or 16-bit, 0 = no object)")
     if raw.shape != tuple(shape):
         raise CameraInputError(f"--segmentation {path}: shape {raw.shape}, but the depth image is {tuple(shape)}")
     if not np.issubdtype(raw.dtype, np.integer) or raw.min(initial=0) < 0:

@@ -12,7 +12,6 @@ import pytest
 import trimesh
 from PIL import Image
 
-from hgc.config import load_config
 from hgc.eval.hand_render import TILE_WIDTH, label_rgba
 from hgc.eval.pictures import (
     SCENE_TILE,
@@ -23,8 +22,9 @@ from hgc.eval.scene_export import GREY_RGBA, cloud_colours, export_cloud_ply, ex
 from hgc.geometry import make_pose, matrix_to_quat
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import load_hand
-from hgc.io import SceneStore, SceneView, write_scene_batch
-from hgc.objects import ObjectLibrary, build_library
+from hgc.io import SceneStore
+from hgc.objects import ObjectLibrary
+from tests.synthetic_views import write_resting_pair_view
 
 REPO = Path(__file__).resolve().parents[2]
 TYPES = (4, 3)  # medium wrap (blue), precision sphere (green): hues unlike the brown scene and the grey cloud
@@ -37,30 +37,10 @@ TABLE_HALF = 0.4  # m, the smoke config's table
 def scene(tmp_path_factory):
     """(root, hand, view, grasps): a stored test view of a box and a cylinder, two grasps above them."""
     root = tmp_path_factory.mktemp("pictures")
-    cfg = load_config(REPO / "conf" / "smoke.yaml", ["objects.families=[box, cylinder]", "objects.num_objects=2",
-                                                     "objects.test_fraction=0.0"])
-    build_library(cfg, root, seed=0)
+    objects = write_resting_pair_view(root, (-0.08, 0.08), CLOUD_POINTS,
+                                      make_pose(np.diag([1.0, -1.0, -1.0]), np.array([0.3, -0.3, 0.5])))
     lib = ObjectLibrary(root)
-    rng = np.random.default_rng(0)
-    objects, clouds, tops = [], [], []
-    for oid, x in zip(lib.ids(), (-0.08, 0.08), strict=True):
-        mesh = lib.get(oid).mesh
-        pose = make_pose(np.eye(3), np.array([x, 0.0, -mesh.bounds[0, 2]]))  # resting on z = 0
-        objects.append((oid, pose))
-        clouds.append(trimesh.sample.sample_surface(mesh, CLOUD_POINTS, seed=int(rng.integers(1 << 31)))[0]
-                      + pose[:3, 3])
-        tops.append(pose[:3, 3] + (0.0, 0.0, mesh.bounds[1, 2] + PALM_HEIGHT))
-    table = np.c_[rng.uniform(-0.2, 0.2, (CLOUD_POINTS, 2)), np.zeros(CLOUD_POINTS)]
-    points = np.vstack([table] + clouds).astype(np.float32)
-    n = len(points)
-    nan = np.float32(np.nan)
-    view = SceneView(points=points, graspable=np.zeros((n, 5), bool), positions=np.full((n, 5, 3), nan),
-                     quaternions=np.full((n, 5, 4), nan), joints=np.full((n, 5, 20), nan),
-                     object_index=np.repeat(np.arange(-1, 2), CLOUD_POINTS).astype(np.int16), objects=objects,
-                     camera_pose=make_pose(np.diag([1.0, -1.0, -1.0]), np.array([0.3, -0.3, 0.5])),
-                     labelled=np.zeros(n, bool), scores=np.full((n, 5), nan), view_id="test-00000-v0",
-                     scene_id="test-00000")
-    write_scene_batch(root, "test", 0, [view])
+    tops = [pose[:3, 3] + (0.0, 0.0, lib.get(oid).mesh.bounds[1, 2] + PALM_HEIGHT) for oid, pose in objects]
     hand = load_hand()
     down = np.diag([1.0, -1.0, -1.0])  # palm +z (the approach axis) along world -z
     grasps = GraspSet(np.stack(tops), np.tile(matrix_to_quat(down), (2, 1)), hand.init_joints(np.array(TYPES)),

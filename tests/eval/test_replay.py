@@ -12,20 +12,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
 from PIL import Image
 
 from flows.cli import run_main
 from flows.replay import build_parser, main
-from hgc.config import load_config
 from hgc.eval.export import export_attempts
 from hgc.eval.protocol import evaluate_views
 from hgc.eval.replay import FRAME_HEIGHT, FRAME_WIDTH, read_attempt, read_results, replay_examples, replay_results
 from hgc.geometry import make_pose, matrix_to_quat
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import load_hand
-from hgc.io import SceneStore, SceneView, write_scene_batch
-from hgc.objects import ObjectLibrary, build_library
+from hgc.io import SceneStore
+from hgc.objects import ObjectLibrary
+from tests.synthetic_views import write_resting_pair_view
 
 REPO = Path(__file__).resolve().parents[2]
 TABLE_HALF = 0.4  # m, the smoke config's table
@@ -46,27 +45,9 @@ GRASPS = [(3, HALF_TURN, 0.0), (0, np.eye(3), 0.0)]
 def evaluation(tmp_path_factory):
     """(results JSON, attempts, store, library, hand) of the tiny evaluation."""
     root = tmp_path_factory.mktemp("replay")
-    cfg = load_config(REPO / "conf" / "smoke.yaml", ["objects.families=[box, cylinder]", "objects.num_objects=2",
-                                                     "objects.test_fraction=0.0"])
-    build_library(cfg, root, seed=0)
+    objects = write_resting_pair_view(root, (-0.1, 0.1), POINTS,
+                                      make_pose(np.diag([1.0, -1.0, -1.0]), np.array([0.0, -0.4, 0.5])))
     lib = ObjectLibrary(root)
-    rng = np.random.default_rng(0)
-    objects, clouds = [], []
-    for oid, x in zip(lib.ids(), (-0.1, 0.1), strict=True):
-        mesh = lib.get(oid).mesh
-        pose = make_pose(np.eye(3), np.array([x, 0.0, -mesh.bounds[0, 2]]))  # resting on z = 0
-        objects.append((oid, pose))
-        clouds.append(trimesh.sample.sample_surface(mesh, POINTS, seed=int(rng.integers(1 << 31)))[0] + pose[:3, 3])
-    table = np.c_[rng.uniform(-0.2, 0.2, (POINTS, 2)), np.zeros(POINTS)]
-    points = np.vstack([table, *clouds]).astype(np.float32)
-    n, nan = len(points), np.float32(np.nan)
-    view = SceneView(points=points, graspable=np.zeros((n, 5), bool), positions=np.full((n, 5, 3), nan),
-                     quaternions=np.full((n, 5, 4), nan), joints=np.full((n, 5, 20), nan),
-                     object_index=np.repeat(np.arange(-1, 2), POINTS).astype(np.int16), objects=objects,
-                     camera_pose=make_pose(np.diag([1.0, -1.0, -1.0]), np.array([0.0, -0.4, 0.5])),
-                     labelled=np.zeros(n, bool), scores=np.full((n, 5), nan), view_id="test-00000-v0",
-                     scene_id="test-00000")
-    write_scene_batch(root, "test", 0, [view])
     hand = load_hand()
     cylinder = objects[1][1][:3, 3]
     rows = []

@@ -73,6 +73,8 @@ def smoke_job(repo_root, tmp_path_factory, prefect_api):
                         str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
+    errors = [line for line in (r.stdout + r.stderr).splitlines() if re.search(r"\|\s*ERROR\s*\|", line)]
+    assert not errors, errors[:5]  # the main job's log (no internet here: no telemetry) holds no ERROR line
     summary = r.stdout[r.stdout.index("main job summary"):]
     for stage in ("grasps", "scenes", "train", "evaluate"):
         assert re.search(rf"^{stage}\s+reused", summary, re.M), summary
@@ -95,14 +97,16 @@ def test_main_job_as_deployment_then_cli(repo_root, smoke_job):
 
 
 def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_path):
-    """The installed `hgc` command: a test view rendered as a depth camera sees it (16-bit PNG in
-    mm, intrinsics, camera pose), then `hgc predict` on those files prints ranked grasps and
-    writes JSON, triples and a picture; the cloud it predicted on lies on the view's stored cloud."""
+    """The installed `hgc` command: a test view rendered as a depth camera sees it (--from-view's
+    files: 16-bit PNG in mm, intrinsics, camera pose), then `hgc predict` on those files prints
+    ranked grasps and writes JSON, triples and a picture; the cloud it predicted on lies on the
+    view's stored cloud."""
     import json
 
     import numpy as np
     from scipy.spatial import cKDTree
 
+    from flows.predict import export_view
     from hgc.config import load_config
     from hgc.io import SceneStore
     from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth
@@ -110,11 +114,8 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
 
     root, _ = smoke_job
     hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
-    r = subprocess.run([hgc, "predict", "--from-view", "test:0", "--config", "conf/smoke.yaml", "--data-dir",
-                        str(root), "--out", str(tmp_path / "files"), "--top", "3"], cwd=repo_root,
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr[-2000:]
-    files = tmp_path / "files"
+    files = tmp_path / "files"  # what `hgc predict --from-view test:0` writes before it predicts on them
+    export_view(load_config(repo_root / "conf" / "smoke.yaml"), root, "test", 0, files)
     intrinsics = (files / "intrinsics.txt").read_text().strip()
     r = subprocess.run([hgc, "predict", "--depth", str(files / "depth.png"), "--intrinsics", intrinsics,
                         "--camera-pose", str(files / "camera_pose.json"), "--config", "conf/smoke.yaml",
@@ -231,13 +232,13 @@ def check_training_run(uri: str) -> None:
     assert [v.version for v in versions] == ["1"] or [int(v.version) for v in versions] == [1]
 
 
-FEW = ["--set", "evaluate.pictures=0", "--set", "evaluate.replays=false"]  # the hgc run's only (check_tracking_ui)
+FEW = ["--set", "evaluate.pictures=0", "--set", "evaluate.replays=false"]  # the main job's only (check_tracking_ui)
 PROTOCOLS = ["--mode", "approach,dexgraspbench", "--friction", "1.0,0.2"]  # 4 protocols, the same grasps
 # (method, extra options) of flows.evaluate on the smoke job's data: the default run checks the
 # trained model, the oracle under 4 protocols, and the oracle on new scenes (labelled on demand);
 # the slow test the planner, the placed mode, user meshes (the oracle there after synthesizing
 # their grasps), clearing.
-EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt"]), ("oracle", [*PROTOCOLS, *FEW]),
+EVALUATIONS = (("hgc", ["--checkpoint", "{root}/models/hgc-net.pt", *FEW]), ("oracle", [*PROTOCOLS, *FEW]),
                ("oracle", ["--seed", "3", "--scenes", "1", "--set", "evaluate.segmentation=clusters", *FEW]))
 MORE_EVALUATIONS = (("graspit", FEW), ("oracle", ["--mode", "placed", *FEW]),
                     ("hgc", ["--objects-dir", "{root}/user-meshes", "--scenes", "1", *FEW]),
@@ -355,7 +356,8 @@ def check_tracking_ui(uri: str) -> None:
                                   filter_string="params.method = 'hgc' and params.mode = 'approach'")
         assert runs and all("success_rate" in r.data.metrics for r in runs)
         pictures = {a.path for r in runs for a in client.list_artifacts(r.info.run_id, "pictures")}
-        assert any(p.endswith(".png") for p in pictures) and any(p.endswith(".glb") for p in pictures), pictures
+        listed = [[a.path for a in client.list_artifacts(r.info.run_id)] for r in runs]
+        assert any(p.endswith(".png") for p in pictures) and any(p.endswith(".glb") for p in pictures), listed
         replays = {a.path for r in runs for a in client.list_artifacts(r.info.run_id, "replays")}
         assert any(p.endswith(".gif") for p in replays), replays  # an attempt to watch
     finally:

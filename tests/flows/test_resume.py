@@ -195,6 +195,7 @@ def test_two_scene_runs_at_once_match_one_run(repo_root, grasp_reference, scene_
     assert_same_scenes(scene_reference, root)
 
 
+@pytest.mark.slow  # ~31 s; the runner's wiring stays in the default run (tests/flows/test_dask.py)
 def test_dask_runner_stores_what_one_local_run_stores(repo_root, library, grasp_reference, scene_reference,
                                                       tmp_path):
     pytest.importorskip("prefect_dask", reason='needs prefect-dask: pip install -e ".[dask]"')
