@@ -123,7 +123,7 @@ def cloud_labels(cfg: Config, cloud: np.ndarray, pixels: np.ndarray, shape: tupl
 
     ev = cfg.evaluate
     return (segment_objects(cloud, ev.table_distance, ev.cluster_radius, seed=seed, split=ev.cluster_split),
-            "clusters (hgc.geometry.segmentation: table plane by RANSAC, DBSCAN above it)")
+            "clusters (hgc.geometry.segmentation: table plane by RANSAC, DBSCAN above it, long ones cut)")
 
 
 def predict_depth(cfg: Config, depth: str | Path, intrinsics: str, camera_pose: str | Path, out: str | Path = OUT_DIR,

@@ -197,17 +197,18 @@ def render_cloud_hands(points: np.ndarray, labels: np.ndarray, grasps: GraspSet,
     return tiles, cameras
 
 
-def _legend(width: int, rows: list[tuple[tuple[int, int, int] | None, str]], columns: int) -> np.ndarray:
-    """An (H, width, 3) uint8 strip of legend lines (colour square, text) in ``columns`` columns."""
+def _legend(width: int, title: str, rows: list[tuple[tuple[int, int, int], str]], columns: int) -> np.ndarray:
+    """An (H, width, 3) uint8 strip: ``title`` on a line of its own across the width, then the
+    legend lines (colour square, text) in ``columns`` columns."""
     per_column = int(np.ceil(len(rows) / columns)) if rows else 0
-    img = Image.new("RGB", (width, 2 * LEGEND_PAD + max(per_column, 1) * LEGEND_ROW), LEGEND_BACKGROUND)
+    img = Image.new("RGB", (width, 2 * LEGEND_PAD + (1 + max(per_column, 1)) * LEGEND_ROW), LEGEND_BACKGROUND)
     draw = ImageDraw.Draw(img)
+    draw.text((LEGEND_PAD, LEGEND_PAD), title, fill=LEGEND_TEXT)
     col_width = width // columns
     for n, (colour, text) in enumerate(rows):
         x = LEGEND_PAD + (n // per_column) * col_width
-        y = LEGEND_PAD + (n % per_column) * LEGEND_ROW
-        if colour is not None:
-            draw.rectangle([x, y + 1, x + SWATCH, y + 1 + SWATCH], fill=tuple(colour))
+        y = LEGEND_PAD + (1 + n % per_column) * LEGEND_ROW
+        draw.rectangle([x, y + 1, x + SWATCH, y + 1 + SWATCH], fill=tuple(colour))
         draw.text((x + SWATCH + 5, y), text, fill=LEGEND_TEXT)
     return np.asarray(img)
 
@@ -238,8 +239,8 @@ def cloud_hands_picture(points: np.ndarray, labels: np.ndarray, grasps: GraspSet
     labels = np.asarray(labels, dtype=int).reshape(-1)
     k = min(int(max_grasps), len(grasps))
     owner = labels[np.asarray(grasps.point_indices[:k], dtype=int)] if k else np.zeros(0, dtype=int)
-    rows: list[tuple[tuple[int, int, int] | None, str]] = [
-        (None, title or f"{len(labels)} points, best {k} of {len(grasps)} grasps (rank. type score, {label_name})")]
+    title = title or f"{len(labels)} points, best {k} of {len(grasps)} grasps (rank. type score, {label_name})"
+    rows: list[tuple[tuple[int, int, int], str]] = []
     for r in range(k):
         where = "table" if owner[r] < 0 else f"{label_name} {owner[r]}"
         rows.append((tuple(type_rgba([grasps.types[r]])[0, :3]),
@@ -247,6 +248,6 @@ def cloud_hands_picture(points: np.ndarray, labels: np.ndarray, grasps: GraspSet
     present = np.unique(labels)[:MAX_LABEL_ROWS]
     rows += [(tuple(label_rgba([lab])[0, :3]), "table" if lab < 0 else f"{label_name} {lab}") for lab in present]
     image = np.concatenate(tiles, axis=1)
-    image = np.concatenate([image, _legend(image.shape[1], rows, columns=3)], axis=0)
-    flat = [c for c, _ in rows if c is not None] + [LEGEND_BACKGROUND, LEGEND_TEXT]
+    image = np.concatenate([image, _legend(image.shape[1], title, rows, columns=3)], axis=0)
+    flat = [c for c, _ in rows] + [LEGEND_BACKGROUND, LEGEND_TEXT]
     return save_png(image, out_path, colours=PNG_COLOURS, keep=flat)

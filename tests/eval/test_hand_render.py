@@ -125,8 +125,8 @@ def test_picture_is_two_tiles_over_a_legend_with_every_colour(cloud, tmp_path):
     img = Image.open(path)
     assert img.mode == "P" and path.stat().st_size < 150_000  # a palette PNG: small
     rgb = np.asarray(img.convert("RGB")).astype(int)
-    rows = 1 + len(grasps) + 3  # title, one per grasp, then table, label 0, label 1, in three columns
-    assert rgb.shape == (TILE_HEIGHT + 2 * LEGEND_PAD + int(np.ceil(rows / 3)) * LEGEND_ROW, 2 * TILE_WIDTH, 3)
+    rows = len(grasps) + 3  # one per grasp, then table, label 0, label 1, in three columns under the title's line
+    assert rgb.shape == (TILE_HEIGHT + 2 * LEGEND_PAD + (1 + int(np.ceil(rows / 3))) * LEGEND_ROW, 2 * TILE_WIDTH, 3)
     legend = rgb[TILE_HEIGHT:]
     exact = [type_rgba([t])[0, :3] for t in TYPES] + [label_rgba([lab])[0, :3] for lab in (-1, 0, 1)]
     for colour in exact:  # kept in the palette exactly
