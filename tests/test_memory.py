@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 SCRIPT = """
@@ -11,21 +12,25 @@ import torch  # torch's CPU tensors come from malloc, like a training step's tem
 if sys.argv[1] == "keep":
     from hgc.memory import keep_freed_memory
     assert keep_freed_memory()
-for _ in range(3):  # warm-up: the heap grows once
+for _ in range(10):  # warm-up: glibc settles its thresholds and the heap grows (the first ~5-7 fault here)
     a = torch.ones(16_000_000); del a
-before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+faults = []
 for _ in range(20):
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     a = torch.ones(16_000_000)  # 64 MB, above glibc's largest mmap threshold (32 MB)
     del a
-print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+    faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+print(" ".join(map(str, faults)))
 """
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc mallopt")
 def test_reallocating_large_arrays_faults_no_pages_once_kept():
-    def faults(mode: str) -> int:
+    def faults(mode: str) -> float:
+        """The median page faults of one 64 MB allocation (the median: a stray reclaim by the
+        kernel on a busy machine faults some pages back in once, not every time)."""
         r = subprocess.run([sys.executable, "-c", SCRIPT, mode], capture_output=True, text=True, check=True)
-        return int(r.stdout.strip())
+        return float(np.median([int(x) for x in r.stdout.split()]))
     plain, kept = faults("plain"), faults("keep")
-    assert plain > 20 * 10_000  # every 64 MB tensor faults its pages in again (16k of 4 kB; fewer if huge)
-    assert kept < plain / 3  # measured here: 312k against 78k
+    assert plain > 10_000  # every 64 MB tensor faults its pages in again (16k of 4 kB; fewer if huge)
+    assert kept < plain / 10, (plain, kept)
