@@ -3,8 +3,10 @@
     hgc replay RESULTS --attempt N [--out video.gif] [--library DIR] [--config ...]
     python -m flows.replay RESULTS --attempt N [...]
 
-RESULTS is the JSON of ``python -m flows.evaluate --out results.json``; its grasps file (the
-``.npz`` beside it) holds one row per attempt, numbered from 0 in the evaluation's order.
+RESULTS is the JSON of ``python -m flows.evaluate --out results.json``, or the evaluation's
+MLflow run as ``runs:/RUN_ID`` (its ``results.json`` and grasps file are downloaded from
+``--tracking-uri``); the grasps file (the ``.npz`` beside the JSON) holds one row per attempt,
+numbered from 0 in the evaluation's order.
 The attempt is executed again in its view's scene (the JSON's ``scene_root``) by the
 evaluation's protocol (its ``mode`` and ``friction``), recorded from the side of the
 approach (``hgc.eval.replay``), and written to ``--out`` (default
@@ -29,11 +31,29 @@ def default_out(results: str | Path, attempt: int) -> Path:
     return results.with_name(f"{results.stem}-attempt{attempt}.gif")
 
 
+def run_results(uri: str, tracking_uri: str) -> Path:
+    """The ``results.json`` of the evaluation run ``runs:/RUN_ID``, downloaded with the run's
+    other root artifacts (its grasps file) into a temporary folder."""
+    import tempfile
+
+    from hgc.tracking import download_model
+
+    run = uri[len("runs:/"):].strip("/").split("/")[0]
+    local = download_model(f"runs:/{run}", tempfile.mkdtemp(prefix="hgc-replay-"), tracking_uri)
+    results = local / "results.json"
+    if not results.is_file():
+        raise FileNotFoundError(f"{uri}: the run has no results.json; is it an evaluation run (experiment "
+                                "hgc-evaluate) of this --tracking-uri?")
+    return results
+
+
 def main(args: StageArgs) -> None:
     from hgc.eval.replay import replay_results
     from hgc.hand import load_hand
 
     x, cfg = args.extra, args.config
+    if x.results.startswith("runs:/"):
+        x.results = str(run_results(x.results, args.tracking_uri))
     if not Path(x.results).is_file():
         raise FileNotFoundError(f"{x.results}: no such results file (write one with `python -m flows.evaluate "
                                 "--out results.json`)")
@@ -47,7 +67,8 @@ def main(args: StageArgs) -> None:
 
 def build_parser():
     p = make_parser("flows.replay", "Execute one attempt of an evaluation again and write it as an animated GIF.")
-    p.add_argument("results", help="the evaluation's JSON (python -m flows.evaluate --out results.json)")
+    p.add_argument("results", help="the evaluation's JSON (python -m flows.evaluate --out results.json) or its "
+                                   "MLflow run, runs:/RUN_ID (in --tracking-uri)")
     p.add_argument("--attempt", type=int, required=True, help="the attempt's row in the grasps file, from 0")
     p.add_argument("--out", default=None, help="the GIF (default: <RESULTS stem>-attempt<N>.gif beside RESULTS)")
     p.add_argument("--library", default=None,

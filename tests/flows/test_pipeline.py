@@ -142,6 +142,20 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
     assert np.percentile(gap, 95) < 4 * noise + 0.002, np.percentile(gap, 95)
 
 
+def check_replay_of_a_run(uri: str, run_id: str) -> None:
+    """`hgc replay runs:/RUN_ID` finds the evaluation's results and grasps from the store alone
+    (the replay itself: tests/eval/test_replay.py)."""
+    from pathlib import Path
+
+    from flows.replay import run_results
+    from hgc.eval.replay import read_results
+
+    results = run_results(f"runs:/{run_id}", uri)
+    out, grasps = read_results(results)
+    assert Path(out["scene_root"]).is_dir() and results.parent != Path(out["grasps_file"]).parent  # downloaded
+    assert len(grasps["grasp_qpos"]) == out["attempts"] and len(grasps["outcome"]) == out["attempts"]
+
+
 def check_predicted_clusters(root, res: dict, saved) -> None:
     """`hgc predict`'s clusters against the scene's objects (the stored view's segmentation, which
     predict never saw), and its ranked grasps against the cloud checks, run here on its output."""
@@ -360,6 +374,9 @@ def check_tracking_ui(uri: str) -> None:
         assert any(p.endswith(".png") for p in pictures) and any(p.endswith(".glb") for p in pictures), listed
         replays = {a.path for r in runs for a in client.list_artifacts(r.info.run_id, "replays")}
         assert any(p.endswith(".gif") for p in replays), replays  # an attempt to watch
+        exported = [r.info.run_id for r in runs
+                    if any(a.path.endswith(".npz") for a in client.list_artifacts(r.info.run_id))]
+        check_replay_of_a_run(uri, exported[0])
     finally:
         os.killpg(ui.pid, signal.SIGTERM)
         ui.wait(timeout=30)
