@@ -161,6 +161,7 @@ def test_default_relative_uri(tmp_path, monkeypatch):
     assert (tmp_path / "mlruns" / "artifacts" / tr.run_id / "artifacts" / "a.json").is_file()
 
 
+@pytest.mark.slow  # ~14 s, four interpreters (the default run's budget)
 def test_two_processes_open_a_new_store_at_once(tmp_path):
     """Both first openings of one new sqlite store succeed (its schema is made once, under a lock)."""
     import subprocess

@@ -72,6 +72,7 @@ def test_push_skips_temporary_names_and_files_already_there(memory_url, tmp_path
     assert loc.push("") == 1 and fs.isfile(f"{root}/objects/index.parquet")  # the whole data directory
 
 
+@pytest.mark.slow  # ~11 s (the default run's budget); the URL store itself: the tests above
 def test_flows_round_trip_through_a_memory_filesystem(repo_root, memory_url, tmp_path, monkeypatch):
     from flows.grasps import grasps_flow
     from flows.objects import objects_flow
