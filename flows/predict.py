@@ -119,10 +119,9 @@ def cloud_labels(cfg: Config, cloud: np.ndarray, pixels: np.ndarray, shape: tupl
         from hgc.io.camera_input import read_segmentation
 
         return read_segmentation(segmentation, shape).ravel()[pixels] - 1, f"given: {segmentation}"
-    from hgc.geometry.segmentation import segment_objects
+    from hgc.eval.methods import cluster_segmenter
 
-    ev = cfg.evaluate
-    return (segment_objects(cloud, ev.table_distance, ev.cluster_radius, seed=seed, split=ev.cluster_split),
+    return (cluster_segmenter(cfg.evaluate, seed)(cloud),
             "clusters (hgc.geometry.segmentation: table plane by RANSAC, DBSCAN above it, long ones cut)")
 
 

@@ -172,16 +172,19 @@ def evaluation_scorer(ev, device: str = "cpu"):
     return EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None, device=device)
 
 
-def view_segmenter(ev, seed: int = 0):
-    """``points -> clusters`` (``hgc.geometry.segmentation.segment_objects`` with the ``evaluate``
-    section's ``table_distance`` / ``cluster_radius`` / ``cluster_split``, seeded by ``seed``) when
-    ``evaluate.segmentation`` is clusters, else None (the views' stored segmentation)."""
-    if ev.segmentation != "clusters":
-        return None
+def cluster_segmenter(ev, seed: int = 0):
+    """``points -> clusters``: ``hgc.geometry.segmentation.segment_objects`` with the ``evaluate``
+    section's ``table_distance`` / ``cluster_radius`` / ``cluster_split``, seeded by ``seed``."""
     from hgc.geometry.segmentation import segment_objects
 
     return lambda points: segment_objects(points, ev.table_distance, ev.cluster_radius, seed=seed,
                                           split=ev.cluster_split)
+
+
+def view_segmenter(ev, seed: int = 0):
+    """:func:`cluster_segmenter` when ``evaluate.segmentation`` is clusters, else None (the views'
+    stored segmentation)."""
+    return cluster_segmenter(ev, seed) if ev.segmentation == "clusters" else None
 
 
 def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):
