@@ -1,5 +1,5 @@
 # Default scale for a 2-core laptop-class machine: the whole pipeline in under an hour.
-# Every key is documented in hgc/config.py; override any with --set section.key=value.
+# Every key is documented in hgc/config/ (one module per section); override any with --set section.key=value.
 run:
   seed: 0
   workers: 2
@@ -13,7 +13,8 @@ objects:
   test_fraction: 0.2       # per family, held out as novel objects
   min_extent: 0.03
   max_extent: 0.25
-  density: 500.0
+  masses: household         # a density per object from its family's real range (hgc/objects/household.py); uniform = density
+  density: 500.0            # kg/m^3: imported meshes without a mass table (every object with masses: uniform)
   decomposition: vhacd     # used for imported meshes and families without exact parts
   max_convex_parts: 12
   max_hull_vertices: 128    # per part: keeps contacts cheap for round objects
@@ -58,6 +59,7 @@ scenes:
   trials_per_object: 80    # in-scene executions per object (labels come from these)
   max_approach_tilt: 90.0  # side grasps of standing objects included
   robustness_trials: 0     # > 0: each label re-executed under small pose errors; score = share lifted
+  execution: fast          # the label executions' settings (hgc/sim/execution_settings.py); reference = every phase in full
 model:
   grouping: msg            # PointNet++ multi-scale grouping (paper); ssg = the public code's single scale
   width: 1.0

@@ -34,7 +34,10 @@ class ObjectsConfig(_Section):
     test_fraction: float = 0.2  # share of each family held out as novel (test) objects
     min_extent: float = 0.03  # m, smallest allowed longest side of an object
     max_extent: float = 0.25  # m, largest allowed longest side of an object
-    density: float = 500.0  # kg/m^3, household objects are mostly light plastics and wood
+    # Procedural objects' masses: household = a density per object from its family's real range
+    # (hgc.objects.household, sources named there); uniform = objects.density for every object.
+    masses: Literal["household", "uniform"] = "household"
+    density: float = 500.0  # kg/m^3: imported meshes not in a mass table (and every object with masses: uniform)
     decomposition: Literal["coacd", "vhacd", "hull"] = "vhacd"
     max_convex_parts: int = 12  # upper bound on convex collision parts per object
     max_hull_vertices: int = 128  # per convex part; contact/FCL cost grows with it (1 mm error on a 4 cm ball)

@@ -49,6 +49,10 @@ class ScenesConfig(_Section):
     # Perturbed re-executions of every verified label (hgc.labels.robustness): its score becomes
     # the share of its executions that lifted. 0 = none (score = lift share, as before issue 17).
     robustness_trials: int = 0
+    # How cheaply each label execution is simulated (hgc.sim.execution_settings): fast ends the
+    # close at a looser stall and the lift once its outcome is decided; reference runs every
+    # phase to its end (benchmarks/scene_executions.py measures both on the same executions).
+    execution: Literal["fast", "reference"] = "fast"
 
     def num_scenes(self, split: str) -> int:
         """Scenes of ``split`` ("train" or "test")."""

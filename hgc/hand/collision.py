@@ -40,6 +40,49 @@ class HandCollider:
         G = len(self.geoms)
         self.self_pairs = [(a, b) for a in range(G) for b in range(a + 1, G)
                            if not desc.excluded(self.geom_link[a], self.geom_link[b])]
+        kinds = np.array([g.kind for g in self.geoms])
+        self._capsules = np.flatnonzero(kinds == "capsule")
+        self._boxes = np.flatnonzero(kinds == "box")
+        self._capsule_size = np.array([self.geoms[i].size for i in self._capsules], dtype=float).reshape(-1, 2)
+        self._box_size = np.array([self.geoms[i].size for i in self._boxes], dtype=float).reshape(-1, 3)
+        # Bounding radius of each geom about its centre (m): a capsule's half length + radius,
+        # a box's half diagonal.
+        radius = np.zeros(G)
+        radius[self._capsules] = self._capsule_size.sum(axis=1)
+        radius[self._boxes] = np.linalg.norm(self._box_size, axis=1)
+        self.bounding_radius = radius
+
+    def lowest_points(self, geom_poses: np.ndarray) -> np.ndarray:
+        """(..., G) m: the lowest world z of every geom, exactly, for (..., G, 4, 4) geom poses.
+
+        A capsule (radius r, half length h along its local z) reaches ``z_c - |R_zz| h - r``;
+        a box (half sides s) ``z_c - sum_k |R_zk| s_k``. Vectorised over any batch: the table
+        test of many hand placements without FCL (:meth:`below_table`).
+        """
+        gp = np.asarray(geom_poses, dtype=float)
+        out = np.empty(gp.shape[:-2])
+        c = gp[..., self._capsules, :, :]
+        out[..., self._capsules] = (c[..., 2, 3] - np.abs(c[..., 2, 2]) * self._capsule_size[:, 1]
+                                    - self._capsule_size[:, 0])
+        b = gp[..., self._boxes, :, :]
+        out[..., self._boxes] = b[..., 2, 3] - (np.abs(b[..., 2, :3]) * self._box_size).sum(axis=-1)
+        return out
+
+    def below_table(self, geom_poses: np.ndarray, table_half_extent: float, thickness: float) -> np.ndarray:
+        """(...,) bool: a geom reaches into the table (top at z = 0, ``thickness`` deep).
+
+        Exactly what an FCL test against the table box says for geoms whose bounding sphere
+        lies inside the table's outline (``table_half_extent`` half side): a convex geom whose
+        lowest point is below the top and whose highest point (the lowest mirrored through its
+        centre: capsules and boxes are symmetric) is above the underside meets the slab.
+        Geoms beyond the outline count as not in it (FCL then decides).
+        geom_poses: (..., G, 4, 4) geom -> world.
+        """
+        gp = np.asarray(geom_poses, dtype=float)
+        low = self.lowest_points(gp)
+        high = 2.0 * gp[..., 2, 3] - low
+        inside = np.abs(gp[..., :2, 3]).max(axis=-1) + self.bounding_radius <= table_half_extent
+        return np.any((low < 0.0) & (high > -thickness) & inside, axis=-1)
 
     def place(self, geom_poses: np.ndarray) -> list[fcl.CollisionObject]:
         """Move every geom. geom_poses: (G, 4, 4) float geom -> world (``Hand.geom_poses``)."""

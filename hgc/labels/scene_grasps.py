@@ -52,6 +52,7 @@ from hgc.records import RowRecords
 from hgc.rng import make_rng
 from hgc.sim.drop import TABLE_THICKNESS
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
+from hgc.sim.execution_settings import execution_settings
 from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
 
 FCL_CHECKS_PER_TRIAL = 80  # proposals checked with FCL per trial granted, at most (bounds the filter time)
@@ -144,12 +145,16 @@ def scene_proposals(hand: Hand, points: np.ndarray, normals: np.ndarray, pose: n
 
 
 def choose_feasible(hand: Hand, props: Proposals, pose: np.ndarray, everything, neighbours, per_type: int,
-                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+                    rng: np.random.Generator, table_half_extent: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Proposals that pass the FCL filter, up to ``per_type`` per type (store proposals first).
 
     Args:
         pose: (4, 4) object -> world. everything / neighbours: FCL managers of the table and
             all objects / of the other objects only.
+        table_half_extent: m, the table of ``everything`` (top at z = 0, ``TABLE_THICKNESS``
+            deep): pre-grasps that reach into it are refused by one vectorised test
+            (``HandCollider.below_table``, the same answer as FCL's) before any FCL query;
+            about two thirds of the proposals of a dense scene end there. None: FCL only.
     Returns: accepted (A,) int indices into ``props``; checked (len(props),) bool.
     """
     collider = hand.collider()
@@ -163,9 +168,13 @@ def choose_feasible(hand: Hand, props: Proposals, pose: np.ndarray, everything, 
         init = hand.init_joints(props.type[order])
         pre_geoms = hand.geom_poses(pregrasp_pose(world), init)  # (n, G, 4, 4), one FK for the batch
         at_geoms = hand.geom_poses(world, init)
+        in_table = (collider.below_table(pre_geoms, table_half_extent, TABLE_THICKNESS) if table_half_extent
+                    else np.zeros(len(order), dtype=bool))
         took = 0
         for n, k in enumerate(order):
             checked[k] = True
+            if in_table[n]:
+                continue
             collider.place(pre_geoms[n])
             if collider.hits(everything):
                 continue
@@ -190,7 +199,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
     """
     sc = cfg.scenes
     rng_robust = make_rng(cfg.run.seed, "robustness", scene_id)
-    world = SceneGraspWorld(hand, records, poses, sc.table_half_extent)
+    world = SceneGraspWorld(hand, records, poses, sc.table_half_extent, execution_settings(sc.execution))
     d = mujoco.MjData(world.model)
     parts = [fcl_objects(rec, T) for rec, T in zip(records, poses, strict=True)]
     table = table_fcl(sc.table_half_extent)
@@ -209,7 +218,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
                                   scene_proposals(hand, points, normals, poses[i], cfg)])
         others = [o for j, objs in enumerate(parts) if j != i for o in objs]
         pick, checked = choose_feasible(hand, props, poses[i], make_manager([table, *parts[i], *others]),
-                                        make_manager(others), per_type, rng)
+                                        make_manager(others), per_type, rng, sc.table_half_extent)
         obstacles = make_manager([resting_table, *others])
         P = len(point_ids)
         lab = _empty_labels(P)

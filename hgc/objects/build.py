@@ -1,8 +1,10 @@
 """Build objects from their specs: shape, collision parts, object frame, mass properties.
 
 Mass: a declared mass or density from the import folder's mass table
-(``hgc.objects.importer.read_mass_table``), else ``objects.density``; the record carries
-it (``mass``, ``mass_source``) to meta.json, the library and the MJCF.
+(``hgc.objects.importer.read_mass_table``); for procedural objects a density drawn from the
+family's household range (``hgc.objects.household``, ``objects.masses``); else
+``objects.density``. The record carries it (``mass``, ``mass_source``) to meta.json, the
+library and the MJCF.
 
 :func:`build_object` is pure (same spec and config -> the same record, to the byte once
 written); :func:`build_library` builds a whole plan into a store without any workflow
@@ -32,6 +34,7 @@ from hgc.io.objects import (
 )
 from hgc.objects.decompose import DecompositionError, cap_hull_vertices, decompose, is_nearly_convex
 from hgc.objects.families import make_family_shape
+from hgc.objects.household import household_density
 from hgc.objects.importer import (
     MAX_DECLARED_DENSITY,
     MIN_DECLARED_DENSITY,
@@ -45,6 +48,7 @@ from hgc.objects.record import (
     IMPORTED_FAMILY,
     MASS_FROM_DEFAULT,
     MASS_FROM_DENSITY,
+    MASS_FROM_FAMILY,
     MASS_FROM_MASS,
     ObjectRecord,
     ObjectSpec,
@@ -104,9 +108,10 @@ def build_object(spec: ObjectSpec, cfg: Config | ObjectsConfig) -> ObjectRecord:
     objects are read from ``spec.source``. Collision parts are the family's exact parts
     when it has them within ``objects.max_convex_parts``, else ``objects.decomposition``
     of the mesh. Mass: an imported mesh listed in its folder's mass table gets the declared
-    mass (inertia of its shape at density mass / volume) or density x volume; every other
-    object ``objects.density`` x volume (``mass_source`` says which). Inertia is about the
-    centre of mass.
+    mass (inertia of its shape at density mass / volume) or density x volume; a procedural
+    object its family's household density (``objects.masses: household``, drawn from
+    ``spec.seed``) x volume; every other object ``objects.density`` x volume
+    (``mass_source`` says which). Inertia is about the centre of mass.
 
     Raises:
         MeshImportError: an imported mesh or its mass table entry cannot be used (names the file).
@@ -145,7 +150,10 @@ def build_object(spec: ObjectSpec, cfg: Config | ObjectsConfig) -> ObjectRecord:
     solid = mesh if solid_is_mesh else _quantize(solid.copy().apply_translation(-com))
     for i, p in enumerate(parts):
         _check_solid(p, f"{spec.object_id} convex part {i}")
-    density, mass_source = mass_density(declared, float(solid.volume), ocfg.density, what)
+    if spec.family != IMPORTED_FAMILY and ocfg.masses == "household":
+        density, mass_source = household_density(spec.family, float(solid.volume), spec.seed), MASS_FROM_FAMILY
+    else:
+        density, mass_source = mass_density(declared, float(solid.volume), ocfg.density, what)
     props = solid.copy()
     props.density = density
     mass = declared.mass if mass_source == MASS_FROM_MASS else float(props.mass)

@@ -31,7 +31,7 @@ ROUND_SIDES = 32
 
 BOX_LONG = (0.05, 0.20)  # m, longest side
 BOX_MID = (0.03, 0.10)  # m, middle side (capped by the longest)
-BOX_THIN = (0.02, 0.08)  # m, thinnest side (capped by the middle)
+BOX_THIN = (0.03, 0.08)  # m, thinnest side (capped by the middle); thinner slabs lie flat below any grasp of this hand
 CAN_RADIUS = (0.02, 0.045)  # m
 CAN_HEIGHT = (0.05, 0.20)  # m
 BALL_RADIUS = (0.025, 0.045)  # m: 5-9 cm balls

@@ -13,8 +13,9 @@ SPLITS = ("train", "test")
 # Where an object's mass comes from (``ObjectRecord.mass_source``, ``mass_source`` in meta.json).
 MASS_FROM_MASS = "declared mass"  # a mass table row gave kg; inertia = the shape's at mass / volume
 MASS_FROM_DENSITY = "declared density"  # a mass table row gave kg/m^3: mass = density x volume
-MASS_FROM_DEFAULT = "default density"  # objects.density x volume (procedural and unlisted meshes)
-MASS_SOURCES = (MASS_FROM_MASS, MASS_FROM_DENSITY, MASS_FROM_DEFAULT)
+MASS_FROM_DEFAULT = "default density"  # objects.density x volume (unlisted meshes; procedural with masses: uniform)
+MASS_FROM_FAMILY = "household density"  # a density drawn from the family's range (hgc.objects.household)
+MASS_SOURCES = (MASS_FROM_MASS, MASS_FROM_DENSITY, MASS_FROM_DEFAULT, MASS_FROM_FAMILY)
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ import numpy as np
 
 from hgc.geometry import make_pose, rotation_angle
 from hgc.hand import Hand
+from hgc.sim.execution_settings import REFERENCE, ExecutionSettings
 from hgc.sim.hand_state import HandIndex, unstable
 
 CHUNK = 10  # steps per Python check while closing (20 ms of simulated time)
@@ -41,13 +42,12 @@ CLOSE_MAX_STEPS = 300  # 0.6 s: the slowest finger reaches its final preset in ~
 # jumping: with a jump the joints run at different speeds and the thumb tip cut through the
 # fore or middle finger for 40-100 ms (up to 11 mm deep) in every type, though the straight
 # joint-space path between the presets is free.
-CLOSE_RAMP_STEPS = 60  # 0.12 s
-CLOSE_MIN_STEPS = CLOSE_RAMP_STEPS  # don't call a stall before the targets arrived
-STALL_SPEED = 0.05  # rad/s, finger joints slower than this count as stalled
+CLOSE_RAMP_STEPS = REFERENCE.close_ramp_steps  # 0.12 s (the settings' own; a stall is never called before it ends)
+STALL_SPEED = REFERENCE.stall_speed  # rad/s, finger joints slower than this count as stalled (the settings' own)
 STALL_STEPS = 20  # consecutive steps all fingers must be stalled
 APPROACH_DISTANCE = 0.05  # m from the pre-grasp to the grasp pose (DexGraspNet 2.0 uses 10 cm back)
-APPROACH_SPEED = 0.25  # m/s, the wrist along the approach axis (a careful arm)
-APPROACH_CHUNK = 4  # steps between contact checks on the approach (2 mm of travel)
+APPROACH_SPEED = REFERENCE.approach_speed  # m/s, the wrist along the approach axis (a careful arm; the settings' own)
+APPROACH_CHECK_TRAVEL = 0.002  # m of wrist travel between contact checks on the approach
 # Penetration tolerated on the way in and at the grasp. MuJoCo contacts are soft: a finger
 # resting on the table under its own servo force sinks ~1 mm, and one pressed with the
 # force limit 2-3 mm. Up to TABLE_TOLERANCE that is a fingertip touching the table
@@ -107,26 +107,29 @@ StepHook = Callable[[mujoco.MjData, str], None]  # on_step(d, phase): see GraspE
 
 def close_until_stall(m: mujoco.MjModel, d: mujoco.MjData, finger_dof: np.ndarray,
                       ramp: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-                      max_steps: int = CLOSE_MAX_STEPS, on_step: StepHook | None = None) -> int:
+                      max_steps: int = CLOSE_MAX_STEPS, on_step: StepHook | None = None,
+                      stall_speed: float = STALL_SPEED, ramp_steps: int = CLOSE_RAMP_STEPS) -> int:
     """Step until every finger joint (dof indices ``finger_dof``) is stalled; returns steps taken.
 
     Args:
         ramp: (ctrl_index (15,) int, start (15,), goal (15,)) servo targets, moved linearly
-            from start to goal over ``CLOSE_RAMP_STEPS``; None: the targets already set.
+            from start to goal over ``ramp_steps``; None: the targets already set.
         on_step: called as ``on_step(d, "close")`` after every ``CHUNK`` steps (a trace); None: not.
+        stall_speed: rad/s, a joint slower than this is stalled (``ExecutionSettings.stall_speed``).
+        ramp_steps: steps of the ramp; no stall is called before it ends.
     """
     steps, still = 0, 0
     while steps < max_steps:
         if ramp is not None:
             ctrl, start, goal = ramp
-            d.ctrl[ctrl] = start + (goal - start) * min(1.0, (steps + CHUNK) / CLOSE_RAMP_STEPS)
+            d.ctrl[ctrl] = start + (goal - start) * min(1.0, (steps + CHUNK) / ramp_steps)
         mujoco.mj_step(m, d, nstep=CHUNK)
         steps += CHUNK
         if on_step is not None:
             on_step(d, "close")
-        slow = np.all(np.abs(d.qvel[finger_dof]) < STALL_SPEED)
+        slow = np.all(np.abs(d.qvel[finger_dof]) < stall_speed)
         still = still + CHUNK if slow else 0
-        if steps >= CLOSE_MIN_STEPS and still >= STALL_STEPS:
+        if steps >= ramp_steps and still >= STALL_STEPS:
             break
     return steps
 
@@ -157,18 +160,20 @@ class GraspExecutor:
 
     Args:
         model: the model. hand: the hand embedded in it (unprefixed).
+        settings: how cheaply to simulate (``hgc.sim.execution_settings``; default: reference).
 
     ``on_step``: None (the default: costs one test per chunk of steps), or a tracing hook
     called as ``on_step(d, phase)`` while executions run, with the state every few steps:
     ``"pre-grasp"`` once when the open hand is placed, ``"approach"`` every
-    ``APPROACH_CHUNK`` steps, ``"close"`` every ``CHUNK``; a scene's lift adds ``"lift"``
+    ``APPROACH_CHECK_TRAVEL`` of wrist travel, ``"close"`` every ``CHUNK``; a scene's lift adds ``"lift"``
     and ``"hold"`` (``hgc.sim.scene_grasp``). It must only read ``d`` (a replay renders
     frames from it: ``hgc.eval.replay``).
     """
 
-    def __init__(self, model: mujoco.MjModel, hand: Hand) -> None:
+    def __init__(self, model: mujoco.MjModel, hand: Hand, settings: ExecutionSettings = REFERENCE) -> None:
         self.model = model
         self.hand = hand
+        self.settings = settings
         self.idx = HandIndex.of(model, hand)
         self.on_step: StepHook | None = None
 
@@ -227,14 +232,16 @@ class GraspExecutor:
         if approach and (self.blocked(d, target)[1] or self.inside(d, target)):
             return Stall("collision", open_joints, np.eye(4), 0.0, 0, 0)
         axis = palm_pose[:3, 2]
-        step = APPROACH_SPEED * m.opt.timestep * APPROACH_CHUNK
+        speed = self.settings.approach_speed
+        chunk = max(1, round(APPROACH_CHECK_TRAVEL / (speed * m.opt.timestep)))  # steps per contact check
+        step = speed * m.opt.timestep * chunk
         n = int(np.ceil(APPROACH_DISTANCE / step)) if approach else 0
         steps, travelled = 0, 0.0
         for k in range(1, n + 1):
             travelled = min(k * step, APPROACH_DISTANCE)
             d.mocap_pos[0] = start[:3, 3] + axis * travelled
-            mujoco.mj_step(m, d, nstep=APPROACH_CHUNK)
-            steps += APPROACH_CHUNK
+            mujoco.mj_step(m, d, nstep=chunk)
+            steps += chunk
             if on_step is not None:
                 on_step(d, "approach")
             if hold_target:
@@ -251,7 +258,8 @@ class GraspExecutor:
         else:  # aim past the given joints, as the final preset lies past a stall: the fingers arrive pressing
             goal = squeeze_targets(hand, gt, hand.couple(np.asarray(joints, dtype=float)), idx.ctrl_lo, idx.ctrl_hi)
         ramp = (idx.ctrl_index, hand.actuator_targets(gt.init), goal)
-        steps += close_until_stall(m, d, idx.finger_dof, ramp, on_step=on_step)
+        steps += close_until_stall(m, d, idx.finger_dof, ramp, on_step=on_step, stall_speed=self.settings.stall_speed,
+                                   ramp_steps=self.settings.close_ramp_steps)
         closed = hand.couple(d.qpos[idx.finger_qpos].copy())
         if unstable(d):
             return Stall("unstable", closed, np.eye(4), travelled, steps, 0)

@@ -23,8 +23,18 @@ import mujoco
 import numpy as np
 
 from hgc.hand import Hand
+from hgc.hand.mjcf import TIMESTEP
 from hgc.sim.drop import scene_mjcf
 from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
+from hgc.sim.execution_settings import (
+    LIFT_DECISION_MARGIN,
+    LIFT_DECISION_MIN_RISE,
+    LIFT_SETTLED_CHUNKS,
+    LIFT_SETTLED_SPEED,
+    REFERENCE,
+    SLEEP_TOLERANCE,
+    ExecutionSettings,
+)
 from hgc.sim.hand_state import unstable
 
 LIFT_HEIGHT = 0.25  # m the wrist rises
@@ -67,21 +77,30 @@ class SceneGraspWorld:
 
     Args:
         records, poses: scene objects and their (m, 4, 4) object -> world poses at rest.
+        settings: how cheaply each execution is simulated (``hgc.sim.execution_settings``):
+            the label stage's ``scenes.execution``; the evaluation keeps the reference.
     """
 
-    def __init__(self, hand: Hand, records: list, poses: np.ndarray, table_half_extent: float) -> None:
+    def __init__(self, hand: Hand, records: list, poses: np.ndarray, table_half_extent: float,
+                 settings: ExecutionSettings = REFERENCE) -> None:
         self.hand = hand
         self.records, self.poses, self.table_half_extent = list(records), np.asarray(poses), table_half_extent
         xml = scene_mjcf(records, poses, table_half_extent, hand=hand.mjcf_parts(pos=HAND_PARK))
         self.model = mujoco.MjModel.from_xml_string(xml)
         m = self.model
         m.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
-        # Resting objects sleep until something touches them (MuJoCo 4): the pile's other
-        # objects cost nothing while the hand works on one. Measured: a scene's trials 20% faster.
+        # Resting objects may sleep (MuJoCo 4's sleeping islands). At MuJoCo's default sleep
+        # tolerance a settled pile never does (it jitters at 0.03-0.05 m/s under soft contacts);
+        # ExecutionSettings.asleep_start puts it to sleep from the first step.
         m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
+        if settings.asleep_start:  # every object asleep from the first step, until touched
+            objects = m.tree_sleep_policy == mujoco.mjtSleepPolicy.mjSLEEP_AUTO_ALLOWED
+            m.tree_sleep_policy[objects] = mujoco.mjtSleepPolicy.mjSLEEP_INIT
+            m.opt.sleep_tolerance = SLEEP_TOLERANCE
         self.num_objects = len(records)
         self.object_bodies = np.array([m.body(f"obj{i}").id for i in range(len(records))])
-        self.executor = GraspExecutor(m, hand)
+        self.settings = settings
+        self.executor = GraspExecutor(m, hand, settings)
         self.idx = self.executor.idx
         self._start = mujoco.MjData(m)
         mujoco.mj_forward(m, self._start)
@@ -138,6 +157,8 @@ class SceneGraspWorld:
             d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
         t = d.mocap_pos[0].copy()
         lost, on_step = 0, self.executor.on_step
+        verdict = LiftVerdict(z0) if self.settings.decide_lift else None
+        lift = None
         for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):
             frac = min(1.0, (k + CHUNK) / LIFT_STEPS)
             d.mocap_pos[0] = t + np.array([0.0, 0.0, LIFT_HEIGHT * frac])
@@ -150,10 +171,42 @@ class SceneGraspWorld:
             lost = 0 if idx.contacts_with(m, d, body) else lost + 1
             if lost >= LOST_CHUNKS or unstable(d):
                 break
+            if verdict is not None:
+                lift = verdict.update(float(d.xpos[body, 2]), LIFT_HEIGHT * frac)
+                if lift is not None:
+                    break
         if unstable(d):
             return LiftResult(False, "unstable", 0.0, steps=steps, contacts=stall.contacts, **result)
-        lift = float(d.xpos[body, 2]) - z0
+        if lift is None:
+            lift = float(d.xpos[body, 2]) - z0
         ok = lift > LIFT_SUCCESS and idx.contacts_with(m, d, body) > 0
         if ok and type_index in THUMB_TYPES and not idx.thumb_touches(m, d, body):
             return LiftResult(False, "no_thumb", lift, steps=steps, contacts=stall.contacts, **result)
         return LiftResult(ok, "lifted" if ok else "dropped", lift, steps=steps, contacts=stall.contacts, **result)
+
+
+class LiftVerdict:
+    """Decides a lift before it ends (``ExecutionSettings.decide_lift``).
+
+    Fed the target's height and the wrist's rise after every ``CHUNK`` steps of the lift,
+    it returns the predicted final rise (m) once the object has followed the wrist within
+    ``LIFT_SETTLED_SPEED`` for ``LIFT_SETTLED_CHUNKS`` checks, the wrist has risen at least
+    ``LIFT_DECISION_MIN_RISE``, and the prediction (the rise so far plus the wrist travel
+    left) lies more than ``LIFT_DECISION_MARGIN`` from ``LIFT_SUCCESS``; else None (go on).
+    """
+
+    def __init__(self, z0: float) -> None:
+        self.z0 = z0
+        self.prev: tuple[float, float] | None = None
+        self.settled = 0
+
+    def update(self, z: float, wrist_rise: float) -> float | None:
+        """z: m, the target's height now; wrist_rise: m, the wrist's commanded rise so far."""
+        if self.prev is not None:
+            slip = abs((z - self.prev[0]) - (wrist_rise - self.prev[1])) / (CHUNK * TIMESTEP)
+            self.settled = self.settled + 1 if slip < LIFT_SETTLED_SPEED else 0
+        self.prev = (z, wrist_rise)
+        if self.settled < LIFT_SETTLED_CHUNKS or wrist_rise < LIFT_DECISION_MIN_RISE:
+            return None
+        predicted = (z - self.z0) + (LIFT_HEIGHT - wrist_rise)
+        return predicted if abs(predicted - LIFT_SUCCESS) > LIFT_DECISION_MARGIN else None

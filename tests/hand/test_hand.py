@@ -368,6 +368,43 @@ def test_fast_hit_test_matches_the_geom_by_geom_reference():
     assert 10 < sum(hits) < 140  # both outcomes are exercised
 
 
+def test_vectorised_table_test_matches_fcl_and_trimesh(hand):
+    """HandCollider.below_table == FCL against the table box for hands over the table (random
+    placements near its top); the lowest points it uses are the lowest vertices of each
+    geom's trimesh; a hand beyond the table's edge is never claimed."""
+    import trimesh
+
+    from hgc.geometry import make_pose, random_rotation
+    from hgc.hand.collision import make_manager
+    from hgc.labels.scene_grasps import table_fcl
+    from hgc.sim.drop import TABLE_THICKNESS
+
+    collider = hand.collider()
+    table = make_manager([table_fcl(0.4)])
+    rng = np.random.default_rng(3)
+    poses = np.stack([make_pose(random_rotation(rng), [*rng.uniform(-0.15, 0.15, 2), rng.uniform(0.0, 0.2)])
+                      for _ in range(400)])
+    q = hand.init_joints(rng.integers(0, 5, len(poses)))
+    geoms = hand.geom_poses(poses, q)
+    fast = collider.below_table(geoms, 0.4, TABLE_THICKNESS)
+    slow = []
+    for g in geoms:
+        collider.place(g)
+        slow.append(collider.hits(table))
+    assert np.array_equal(fast, slow)
+    assert 50 < fast.sum() < len(fast) - 50  # both outcomes are exercised
+    low = collider.lowest_points(geoms[:20])
+    for n in range(20):
+        for j, geom in enumerate(collider.geoms):
+            mesh = (trimesh.creation.capsule(height=2 * geom.size[1], radius=geom.size[0], count=[64, 64])
+                    if geom.kind == "capsule" else trimesh.creation.box(extents=2 * np.asarray(geom.size)))
+            mesh.apply_transform(geoms[n, j])
+            assert low[n, j] == pytest.approx(mesh.vertices[:, 2].min(), abs=1e-3)
+    far = geoms.copy()
+    far[..., 0, 3] += 1.0  # beyond the table's edge: left to FCL, never claimed
+    assert not collider.below_table(far, 0.4, TABLE_THICKNESS).any()
+
+
 def test_hand_contact_parameters_win_against_an_objects(hand):
     """A hand-object contact takes the hand's solref, solimp, friction and condim, whatever the object's.
 

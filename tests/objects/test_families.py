@@ -11,7 +11,10 @@ from hgc.config import FAMILIES
 from hgc.geometry.transforms import quat_to_matrix
 from hgc.objects import ObjectSpec, build_object
 from hgc.objects.families import make_family_shape
+from hgc.objects.household import FAMILY_DENSITY, HOUSEHOLD_MASS
 from hgc.objects.mjcf import scene_xml
+from hgc.objects.plan import plan_library
+from hgc.objects.record import MASS_FROM_DEFAULT, MASS_FROM_FAMILY
 from hgc.rng import make_rng
 
 GRASPABLE_THICKNESS = 0.09  # m: some side must fit between thumb and fingers
@@ -26,7 +29,10 @@ def test_family_builds_a_closed_graspable_solid(library, small_cfg, family):
     assert m.is_watertight and m.is_winding_consistent and m.volume > 0
     assert m.body_count == 1, "one connected shell (no internal membranes)"
     assert len(m.faces) <= 3000
-    assert rec.mass == pytest.approx(small_cfg.density * rec.volume) and rec.mass > 0
+    lo, hi = FAMILY_DENSITY[family]  # objects.masses: household (the default)
+    assert rec.mass_source == MASS_FROM_FAMILY
+    assert HOUSEHOLD_MASS[0] <= rec.mass <= HOUSEHOLD_MASS[1]
+    assert lo - 1e-6 <= rec.mass / rec.volume <= hi + 1e-6 or rec.mass in HOUSEHOLD_MASS
     assert small_cfg.min_extent - 1e-9 <= m.extents.max() <= small_cfg.max_extent + 1e-9
     assert m.extents.min() <= GRASPABLE_THICKNESS
     assert np.abs(m.center_mass).max() < 1e-6, "object frame origin is the centre of mass"
@@ -83,3 +89,19 @@ def test_family_settles_in_mujoco_without_warnings(library, family):
 
 def _rot(q):
     return quat_to_matrix(q)
+
+
+def test_household_masses_span_real_objects_and_uniform_keeps_one_density(small_cfg):
+    """Three objects of every family at household masses weigh from a few tens of grams to over
+    half a kilogram, drawn the same for the same seed; masses: uniform gives objects.density."""
+    cfg = small_cfg.model_copy(update={"num_objects": 3 * len(FAMILIES), "families": FAMILIES,
+                                       "decomposition": "hull"})
+    specs = plan_library(cfg, 7)
+    masses = np.array([build_object(s, cfg).mass for s in specs])
+    assert masses.min() <= 0.06 and masses.max() >= 0.6
+    assert masses.max() <= HOUSEHOLD_MASS[1]
+    again = build_object(specs[4], cfg)
+    assert again.mass == masses[4]
+    uniform = build_object(specs[4], cfg.model_copy(update={"masses": "uniform"}))
+    assert uniform.mass_source == MASS_FROM_DEFAULT
+    assert uniform.mass == pytest.approx(cfg.density * uniform.volume)
