@@ -53,7 +53,7 @@ def grasps_flow(cfg: Config, data_dir: str = "data", split: str = "all") -> dict
         r = f.result()
         storage.push(location, object_dir(data_dir, r["object_id"]))
         logger.info(f"[{k}/{len(todo)}] {r['object_id']}: {r['simulated']} trials "
-                    f"({r['colliding']} of {r['candidates']} candidates dropped by FCL)")
+                    f"({r['colliding']} of {r['candidates'] - r['skipped']} candidates checked dropped by FCL)")
     storage.push(location, location.local / GRASPS_DIR)  # objects finished by a run killed before its push
     hand = load_hand(cfg.hand.name)
     rows = success_table(data_dir, ids, hand.type_names)

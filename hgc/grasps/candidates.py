@@ -131,6 +131,24 @@ def sample_candidates(hand: Hand, mesh, num_points: int, depths, num_angles: int
     return make_candidates(hand, points, normals, depths, angles, types)
 
 
+class PregraspTest:
+    """The FCL test of :func:`collision_free`, one candidate at a time: ``test(k)`` is True when
+    the open hand at candidate ``k``'s pre-grasp does not touch the object (for a budget that
+    needs only some of the candidates checked)."""
+
+    def __init__(self, hand: Hand, cands: GraspCandidates, object_parts: list) -> None:
+        from hgc.hand.collision import make_manager
+        from hgc.sim.execution import pregrasp_pose
+
+        self.collider = hand.collider()
+        self.manager = make_manager(object_parts)
+        self.poses = hand.geom_poses(pregrasp_pose(cands.palm_poses()), hand.init_joints(cands.type))  # (K, G, 4, 4)
+
+    def __call__(self, k: int) -> bool:
+        self.collider.place(self.poses[k])
+        return not self.collider.hits(self.manager)
+
+
 def collision_free(hand: Hand, cands: GraspCandidates, object_parts: list) -> np.ndarray:
     """(K,) bool: the open hand (initial preset) at each candidate's pre-grasp does not touch the object.
 
@@ -140,15 +158,8 @@ def collision_free(hand: Hand, cands: GraspCandidates, object_parts: list) -> np
     Args:
         object_parts: FCL collision objects of the object (or scene), placed in its frame.
     """
-    from hgc.hand.collision import make_manager
-    from hgc.sim.execution import pregrasp_pose
-
-    collider = hand.collider()
-    manager = make_manager(object_parts)
-    init = hand.init_joints(cands.type)
-    poses = hand.geom_poses(pregrasp_pose(cands.palm_poses()), init)  # (K, G, 4, 4)
+    test = PregraspTest(hand, cands, object_parts)
     ok = np.ones(len(cands), dtype=bool)
     for k in range(len(cands)):
-        collider.place(poses[k])
-        ok[k] = not collider.hits(manager)
+        ok[k] = test(k)
     return ok

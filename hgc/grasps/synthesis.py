@@ -6,13 +6,14 @@ config, the run seed and the object id.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from hgc.config import Config, GraspsConfig
 from hgc.geometry import matrix_to_quat
-from hgc.grasps.candidates import GraspCandidates, collision_free, sample_candidates
+from hgc.grasps.candidates import GraspCandidates, PregraspTest, sample_candidates
 from hgc.hand import Hand
 from hgc.io.grasps import (
     chunk_lock,
@@ -36,7 +37,8 @@ class TrialPlan:
 
     num_candidates: all (point, depth, angle, type) combinations.
     num_colliding: dropped by the FCL pre-filter (hand at the initial preset touches).
-    num_skipped: collision-free but left out by ``grasps.max_trials_per_object``.
+    num_skipped: left unchecked by the FCL pre-filter: the budget
+        (``grasps.max_trials_per_object``) was met before them.
     """
 
     object_id: str
@@ -59,32 +61,51 @@ class TrialPlan:
                 "skipped": self.num_skipped, "simulated": len(self.candidates)}
 
 
-def _budget(types: np.ndarray, budget: int, rng: np.random.Generator) -> np.ndarray:
-    """Sorted indices of at most ``budget`` rows, shared as evenly as possible over types."""
-    if budget <= 0 or len(types) <= budget:
-        return np.arange(len(types))
+def budget_free(types: np.ndarray, budget: int, rng: np.random.Generator,
+                free: Callable[[int], bool]) -> tuple[np.ndarray, int, int]:
+    """At most ``budget`` rows whose ``free(k)`` holds, shared as evenly as possible over types.
+
+    Each type's rows are tried in a random order, and ``free`` (an FCL test) is called only
+    until the type's share is met: with a budget of a few hundred among ~23k candidates, most
+    are never tested. A type with too few free rows leaves its share to the others
+    (water-filling). ``budget`` <= 0: every free row.
+
+    Returns: (picked (P,) sorted row indices, rows tested, rows tested not free).
+    """
+    if budget <= 0:
+        budget = len(types)
     groups = [rng.permutation(np.flatnonzero(types == t)) for t in np.unique(types)]
-    take = np.zeros(len(groups), dtype=int)
-    left = budget
-    while left > 0:  # water-filling: give each type an equal share of what is left
-        open_ = [i for i, g in enumerate(groups) if take[i] < len(g)]
+    pos = [0] * len(groups)
+    took: list[list[int]] = [[] for _ in groups]
+    left, tested, colliding = budget, 0, 0
+    while left > 0:
+        open_ = [i for i, g in enumerate(groups) if pos[i] < len(g)]
+        if not open_:
+            break
         share = max(left // len(open_), 1)
         for i in open_:
-            add = min(share, len(groups[i]) - take[i], left)
-            take[i] += add
-            left -= add
-    return np.sort(np.concatenate([g[:n] for g, n in zip(groups, take, strict=True)]))
+            want = min(share, left)
+            while want > 0 and pos[i] < len(groups[i]):
+                k = int(groups[i][pos[i]])
+                pos[i] += 1
+                tested += 1
+                if free(k):
+                    took[i].append(k)
+                    want -= 1
+                    left -= 1
+                else:
+                    colliding += 1
+    return np.array(sorted(k for t in took for k in t), dtype=int), tested, colliding
 
 
 def plan_trials(hand: Hand, record, cfg: GraspsConfig, seed: int) -> TrialPlan:
     """Candidates of ``record`` (an ``hgc.objects.ObjectRecord``), filtered and budgeted."""
     rng = make_rng(seed, "grasps", record.object_id)
     cands = sample_candidates(hand, record.mesh, cfg.points_per_object, cfg.depths, cfg.angles, cfg.types, rng)
-    free = collision_free(hand, cands, fcl_objects(record, np.eye(4)))
-    kept = cands.select(free)
-    pick = _budget(kept.type, cfg.max_trials_per_object, rng)
-    return TrialPlan(record.object_id, kept.select(pick), num_candidates=len(cands),
-                     num_colliding=int((~free).sum()), num_skipped=len(kept) - len(pick),
+    pick, tested, colliding = budget_free(cands.type, cfg.max_trials_per_object, rng,
+                                          PregraspTest(hand, cands, fcl_objects(record, np.eye(4))))
+    return TrialPlan(record.object_id, cands.select(pick), num_candidates=len(cands),
+                     num_colliding=colliding, num_skipped=len(cands) - tested,
                      chunk_size=cfg.trials_per_chunk)
 
 

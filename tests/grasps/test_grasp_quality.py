@@ -138,3 +138,41 @@ def test_candidate_frames_follow_eq1(hand):
     Ra = a.palm_poses()[:, :3, :3]
     expected = axis_angle_to_matrix(-n[0], 0.7) @ Ra[0]
     np.testing.assert_allclose(Ra[1], expected, atol=1e-9)
+
+
+def test_budgeted_fcl_filter_tests_few_candidates_and_matches_the_test_everything_reference():
+    """budget_free calls the FCL test only until each type's share is met, and picks exactly
+    what testing every row first and then taking each type's free rows in the same random
+    order (water-filling the shares) picks."""
+    from hgc.grasps.synthesis import budget_free
+
+    rng = np.random.default_rng(4)
+    types = rng.integers(0, 5, 3000)
+    free = rng.uniform(size=3000) < np.where(types == 3, 0.002, 0.4)  # type 3: almost never free
+    calls = []
+
+    def test(k):
+        calls.append(k)
+        return bool(free[k])
+
+    picked, tested, colliding = budget_free(types, 200, np.random.default_rng(9), test)
+    assert len(picked) == 200 and tested == len(calls) < 3000 // 2
+    assert colliding == tested - 200 and np.all(free[picked])
+    # reference: every row tested, each type's free rows in the same permutation order
+    order = np.random.default_rng(9)
+    groups = [order.permutation(np.flatnonzero(types == t)) for t in np.unique(types)]
+    free_lists = [[int(k) for k in g if free[k]] for g in groups]
+    take, left = [0] * len(groups), 200
+    while left > 0:
+        open_ = [i for i, f in enumerate(free_lists) if take[i] < len(f)]
+        share = max(left // len(open_), 1)
+        for i in open_:
+            add = min(share, len(free_lists[i]) - take[i], left)
+            take[i] += add
+            left -= add
+    reference = sorted(k for f, n in zip(free_lists, take, strict=True) for k in f[:n])
+    assert picked.tolist() == reference
+    counts = np.bincount(types[picked], minlength=5)
+    assert counts[3] == free[types == 3].sum() and counts.max() - counts[[0, 1, 2, 4]].min() <= 1
+    everything, _, _ = budget_free(types, 0, np.random.default_rng(9), lambda k: bool(free[k]))
+    assert everything.tolist() == np.flatnonzero(free).tolist()
