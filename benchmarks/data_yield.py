@@ -49,7 +49,11 @@ counted once), drawn with --seed from all views
 
 In-scene trials written by the scene flow (``hgc.io.scene_trials``; null on data without them):
   * [scene_trials, scene_trial_lift_rate, scene_trial_lift_rate_per_type,
-    scene_trial_lift_rate_per_source, scene_trial_outcomes].
+    scene_trial_lift_rate_per_source, scene_trial_outcomes];
+  * per object family and per mass bin (the library's masses, kg)
+    [scene_trial_lift_rate_per_family, scene_trial_lift_rate_per_mass];
+  * the share of the objects executed in scenes with at least one execution that lifted
+    [scene_trial_objects, objects_with_lift_share].
 
 Wall time of each part [seconds_labels, seconds_grasp_tables, seconds_static, seconds_lift,
 seconds_scene_trials, seconds_total]. Missing stores are named in [missing] with the
@@ -301,10 +305,15 @@ def lift_figures(hand: Hand, lib: ObjectLibrary, pool: list[dict], scene_objects
 # --------------------------------------------------------------------------- in-scene trials
 
 
+MASS_BINS = (0.0, 0.1, 0.2, 0.4, 1.5)  # kg, the same bins as hgc.eval.tables.mass_table
+
+
 def scene_trial_figures(root, type_names: list[str]) -> dict:
     """Lift rates of the in-scene trials the scene flow stored (all None when there are none)."""
     empty = {"scene_trials": None, "scene_trial_lift_rate": None, "scene_trial_lift_rate_per_type": None,
-             "scene_trial_lift_rate_per_source": None, "scene_trial_outcomes": None}
+             "scene_trial_lift_rate_per_source": None, "scene_trial_outcomes": None,
+             "scene_trial_lift_rate_per_family": None, "scene_trial_lift_rate_per_mass": None,
+             "scene_trial_objects": None, "objects_with_lift_share": None}
     try:
         from hgc.io.scene_trials import read_scene_trials
         t = read_scene_trials(root)
@@ -315,9 +324,23 @@ def scene_trial_figures(root, type_names: list[str]) -> dict:
     source = np.array(t.column("source").to_pylist(), dtype=object)
     per_type, _ = _rates(ok, types, enumerate(type_names))
     per_source, _ = _rates(ok, source, [(s, s) for s in sorted(set(source))])
+    oids = np.array(t.column("object_id").to_pylist(), dtype=object)
+    lib = ObjectLibrary(root)
+    known = set(lib.ids())
+    family = np.array([lib.meta(o)["family"] if o in known else "?" for o in oids], dtype=object)
+    mass_of = {o: lib.get(o).mass for o in set(oids) if o in known}
+    edges = np.asarray(MASS_BINS)
+    mass_bin = np.array([int(np.clip(np.searchsorted(edges, mass_of.get(o, 0.0), side="right") - 1, 0,
+                                     len(edges) - 2)) for o in oids])
+    per_family, _ = _rates(ok, family, [(f, f) for f in sorted(set(family))])
+    per_mass, _ = _rates(ok, mass_bin, [(b, f"{edges[b]:g}-{edges[b + 1]:g} kg") for b in range(len(edges) - 1)])
+    lifted_objects = {o for o, y in zip(oids, ok, strict=True) if y}
     return {"scene_trials": len(ok), "scene_trial_lift_rate": _share(ok.sum(), len(ok)),
             "scene_trial_lift_rate_per_type": per_type, "scene_trial_lift_rate_per_source": per_source,
-            "scene_trial_outcomes": dict(Counter(t.column("outcome").to_pylist()).most_common())}
+            "scene_trial_outcomes": dict(Counter(t.column("outcome").to_pylist()).most_common()),
+            "scene_trial_lift_rate_per_family": per_family, "scene_trial_lift_rate_per_mass": per_mass,
+            "scene_trial_objects": len(set(oids)), "objects_with_lift_share": _share(len(lifted_objects),
+                                                                                    len(set(oids)))}
 
 
 # --------------------------------------------------------------------------- all figures
@@ -439,6 +462,10 @@ def print_table(f: dict, out=sys.stdout) -> None:
         ("in-scene trials: lift rate", _fmt(g("scene_trial_lift_rate"), True)),
         ("in-scene trials: lift per type", _per(g("scene_trial_lift_rate_per_type"), True)),
         ("in-scene trials: lift per source", _per(g("scene_trial_lift_rate_per_source"), True)),
+        ("in-scene trials: lift per family", _per(g("scene_trial_lift_rate_per_family"), True)),
+        ("in-scene trials: lift per mass", _per(g("scene_trial_lift_rate_per_mass"), True)),
+        ("objects with a lifting execution", _fmt(g("objects_with_lift_share"), True)
+         + (f" of {g('scene_trial_objects')}" if g("scene_trial_objects") else "")),
         ("in-scene trials: outcomes", _per(g("scene_trial_outcomes"))),
         ("wall time (s): labels / grasp tables / static / lift / scene trials / total",
          " / ".join(_fmt(g(k)) for k in ("seconds_labels", "seconds_grasp_tables", "seconds_static",

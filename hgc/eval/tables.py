@@ -4,6 +4,7 @@
     python -m hgc.eval.tables friction r1.json ...            # SR / CR against friction, per method and protocol
     python -m hgc.eval.tables budget g55.json g220.json ...   # the planner: SR / CR against its SA steps
     python -m hgc.eval.tables selection r1.json ...           # candidates x ranker: SR, CR, per type, outcomes
+    python -m hgc.eval.tables mass r1.json ...                # SR against the attempted objects' masses
 
 ``NAME=FILE`` names a file's rows (the method column; for ``budget``, the SA steps).
 
@@ -121,9 +122,43 @@ def selection_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+# kg, edges of the mass bins of the mass table: a tennis ball, a can, a full bottle
+MASS_BINS = (0.0, 0.1, 0.2, 0.4, 1.5)
+
+
+def mass_table(rows: list[dict]) -> str:
+    """SR [95%] per bin of the attempted objects' masses (``MASS_BINS``), one column per run.
+
+    Reads each run's executed grasps (``grasps_file``, its ``object_id`` and ``success`` per
+    attempt) and the masses of its library (``library_root``).
+    """
+    import numpy as np
+
+    from hgc.eval.intervals import wilson_interval
+    from hgc.objects import ObjectLibrary
+
+    edges = np.asarray(MASS_BINS)
+    head = ["| mass (kg) |" + "".join(f" {label(s)} |" for s in rows), "| --- " * (len(rows) + 1) + "|"]
+    cells: list[list[str]] = [[] for _ in range(len(edges) - 1)]
+    for s in rows:
+        grasps = np.load(s["grasps_file"], allow_pickle=False)
+        lib = ObjectLibrary(s["library_root"])
+        ids, ok = grasps["object_id"].astype(str), grasps["success"].astype(bool)
+        mass = {oid: lib.get(oid).mass for oid in set(ids)}
+        m = np.array([mass[i] for i in ids])
+        k = np.clip(np.searchsorted(edges, m, side="right") - 1, 0, len(edges) - 2)
+        for b in range(len(edges) - 1):
+            n, hit = int(np.sum(k == b)), int(np.sum(ok[k == b]))
+            lo, hi = wilson_interval(hit, n)
+            objs = len({i for i, j in zip(ids, k, strict=True) if j == b})
+            cells[b].append(f"{100 * hit / n:.1f}% [{100 * lo:.0f}, {100 * hi:.0f}] ({n}, {objs} obj.)" if n else "-")
+    body = [f"| {edges[b]:g}-{edges[b + 1]:g} | " + " | ".join(c) + " |" for b, c in enumerate(cells)]
+    return "\n".join(head + body)
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("table", choices=["protocols", "friction", "budget", "selection"])
+    p.add_argument("table", choices=["protocols", "friction", "budget", "selection", "mass"])
     p.add_argument("files", nargs="+", help="flows.evaluate JSON files; NAME=FILE labels a file's rows")
     args = p.parse_args(argv)
     rows = []
@@ -141,6 +176,8 @@ def main(argv=None) -> None:
         print(budget_table(rows))
     elif args.table == "selection":
         print(selection_table(rows))
+    elif args.table == "mass":
+        print(mass_table([s for s in rows if s.get("grasps_file")]))
     else:
         print((protocols_table if args.table == "protocols" else friction_table)(rows))
 

@@ -45,3 +45,28 @@ def test_selection_rows_name_source_ranker_and_types(tmp_path):
     row = tables.selection_table([{**x, "label": "ev"} for x in tables.summaries([f])]).splitlines()[2]
     assert row.startswith("| ev | both, top 2 bins | evaluator | 50.0% [45.0, 55.0] |")
     assert "PE 60% (10)" in row and "PP" not in row and "`abcdef12`" in row
+
+
+def test_mass_table_bins_attempts_by_their_objects_library_mass(tmp_path):
+    """SR per mass bin from a run's grasps file and its library's masses (one light and one heavy
+    object: the heavy one's attempts land in its bin, with their rate)."""
+    import numpy as np
+
+    from hgc.config import ObjectsConfig
+    from hgc.objects import ObjectLibrary, build_library
+
+    cfg = ObjectsConfig(num_objects=2, families=("ball", "cylinder"), test_fraction=0.0, decomposition="hull")
+    build_library(cfg, tmp_path, seed=3)
+    lib = ObjectLibrary(tmp_path)
+    light, heavy = sorted(lib.ids(), key=lambda i: lib.get(i).mass)
+    ids = np.array([light] * 4 + [heavy] * 6)
+    success = np.array([1, 0, 0, 0, 1, 1, 1, 0, 1, 1], dtype=bool)
+    np.savez(tmp_path / "g.npz", object_id=ids, success=success)
+    table = tables.mass_table([{"label": "run", "grasps_file": str(tmp_path / "g.npz"), "library_root": str(tmp_path)}])
+    edges = np.asarray(tables.MASS_BINS)
+    rows = table.splitlines()[2:]
+    for oid, expect in ((light, "25.0%"), (heavy, "83.3%")):
+        b = int(np.searchsorted(edges, lib.get(oid).mass, side="right") - 1)
+        assert rows[b].split("|")[2].strip().startswith(expect), table
+    assert sum(r.endswith("| - |") for r in rows) == len(rows) - len({
+        int(np.searchsorted(edges, lib.get(o).mass, side="right") - 1) for o in (light, heavy)})
