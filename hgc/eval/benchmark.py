@@ -49,7 +49,8 @@ SHAPING_SETTINGS = ("layout", "table_half_extent", "pile_extent", "spread_extent
                     "width", "height", "fovy", "camera_distance", "camera_elevation", "depth_noise", "renderer",
                     "points_per_view", "workspace")
 NOT_SHAPING = ("train_scenes", "test_scenes", "scenes_per_batch", "objects_per_scene",  # in the name itself
-               "label_radius", "table_negative_rate", "trials_per_object", "max_approach_tilt", "robustness_trials")
+               "label_radius", "table_negative_rate", "trials_per_object", "max_approach_tilt", "robustness_trials",
+               "execution")
 KEY_LENGTH = 8  # hex digits of the settings hash in the folder name
 
 

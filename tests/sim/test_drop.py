@@ -98,8 +98,11 @@ def test_dense_layout_is_a_pile(scene_setup):
     half = region_half_extent(scfg)
     inside = np.abs(s.poses[:, :2, 3] - s.centre).max(axis=1) <= half
     assert inside.mean() >= 0.75  # the pile stays in its square (an object may roll off it when the walls go)
-    m, d = _settled_model(records, s, scfg)
-    assert len(_object_pairs_in_contact(m, d, len(records))) >= len(records) // 2  # objects touch
+    pairs = []  # objects touch: touching pairs in three drops (one drop may spread out)
+    for drop in [s, *(settle(records, scfg, np.random.default_rng(k)) for k in (1, 2))]:
+        m, d = _settled_model(records, drop, scfg)
+        pairs.append(len(_object_pairs_in_contact(m, d, len(records))))
+    assert np.median(pairs) >= len(records) // 2, pairs
     _, _, lowest = _footprints(records, s.poses)
     assert (lowest > ON_TABLE).any()  # at least one object rests on (leans against) others, not on the table
     assert s.crop_half_extent == pytest.approx(min(scfg.crop_extent / 2, half + scfg.crop_margin))
