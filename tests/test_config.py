@@ -40,6 +40,15 @@ def test_paper_scale_has_at_least_179_objects(repo_root):
     assert load_config(repo_root / "conf" / "paper.yaml").objects.num_objects >= 179
 
 
+def test_large_run_meets_its_object_counts_and_labels_with_the_fast_executions(repo_root):
+    from hgc.objects.plan import plan_library
+
+    cfg = load_config(repo_root / "conf" / "large.yaml")
+    specs = plan_library(cfg, cfg.run.seed)
+    assert sum(s.split == "train" for s in specs) >= 150 and sum(s.split == "test" for s in specs) >= 20
+    assert cfg.objects.masses == "household" and cfg.scenes.execution == "fast"
+
+
 def test_dotted_override(repo_root):
     cfg = load_config(repo_root / "conf" / "smoke.yaml", ["grasps.points_per_object=64", "grasps.depths=[0.01]"])
     assert cfg.grasps.points_per_object == 64 and cfg.grasps.depths == (0.01,)
