@@ -19,7 +19,7 @@ grasps:
   max_trials_per_object: 150   # single-object trials: the store's proposals come first in each scene
   trials_per_chunk: 150
 scenes:
-  train_scenes: 330
+  train_scenes: 350
   test_scenes: 20
   scenes_per_batch: 10
   objects_per_scene: 10

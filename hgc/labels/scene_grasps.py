@@ -12,12 +12,14 @@ scene). So each scene object gets its labels from trials *in its scene*:
      surface points whose approach points down within ``scenes.max_approach_tilt`` of
      vertical in this scene (a hand does not come from under the table).
 2. **FCL filter**: the open hand (initial preset) must be free of the table and every
-   object at the pre-grasp, and free of the neighbours at the grasp pose. Up to
+   object at the pre-grasp, and free of the neighbours at the grasp pose. The table test runs
+   first, vectorised over every proposal (``HandCollider.below_table``). Up to
    ``scenes.trials_per_object`` proposals pass per object, shared evenly over types, store
    proposals first.
 3. **Execution** in MuJoCo (``hgc.sim.scene_grasp``: pre-grasp, guarded approach, close,
-   squeeze, lift 25 cm; success = the object rose > 20 cm). A collision on the approach is
-   a failure.
+   squeeze, lift 25 cm; success = the object rose > 20 cm), with the settings named by
+   ``scenes.execution`` (``hgc.sim.execution_settings``: ``fast`` by default). A collision
+   on the approach is a failure.
 4. **Label**: a lifted grasp becomes the label (palm pose where the hand was when the
    fingers stalled, world frame; joints at the stall): what to execute in the resting
    scene. Two more checks first: the closed hand there is free of the neighbours and of
