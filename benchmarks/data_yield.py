@@ -80,6 +80,7 @@ import mujoco
 import numpy as np
 
 from hgc.config import load_config
+from hgc.eval.tables import mass_bin_names, mass_bins
 from hgc.geometry import make_pose, quat_to_matrix
 from hgc.hand import Hand, load_hand
 from hgc.io import SceneStore, read_object_grasps
@@ -305,9 +306,6 @@ def lift_figures(hand: Hand, lib: ObjectLibrary, pool: list[dict], scene_objects
 # --------------------------------------------------------------------------- in-scene trials
 
 
-MASS_BINS = (0.0, 0.1, 0.2, 0.4, 1.5)  # kg, the same bins as hgc.eval.tables.mass_table
-
-
 def scene_trial_figures(root, type_names: list[str]) -> dict:
     """Lift rates of the in-scene trials the scene flow stored (all None when there are none)."""
     empty = {"scene_trials": None, "scene_trial_lift_rate": None, "scene_trial_lift_rate_per_type": None,
@@ -329,11 +327,9 @@ def scene_trial_figures(root, type_names: list[str]) -> dict:
     known = set(lib.ids())
     family = np.array([lib.meta(o)["family"] if o in known else "?" for o in oids], dtype=object)
     mass_of = {o: lib.get(o).mass for o in set(oids) if o in known}
-    edges = np.asarray(MASS_BINS)
-    mass_bin = np.array([int(np.clip(np.searchsorted(edges, mass_of.get(o, 0.0), side="right") - 1, 0,
-                                     len(edges) - 2)) for o in oids])
+    mass_bin = mass_bins([mass_of.get(o, 0.0) for o in oids])  # the bins of hgc.eval.tables' mass table
     per_family, _ = _rates(ok, family, [(f, f) for f in sorted(set(family))])
-    per_mass, _ = _rates(ok, mass_bin, [(b, f"{edges[b]:g}-{edges[b + 1]:g} kg") for b in range(len(edges) - 1)])
+    per_mass, _ = _rates(ok, mass_bin, [(b, f"{name} kg") for b, name in enumerate(mass_bin_names())])
     lifted_objects = {o for o, y in zip(oids, ok, strict=True) if y}
     return {"scene_trials": len(ok), "scene_trial_lift_rate": _share(ok.sum(), len(ok)),
             "scene_trial_lift_rate_per_type": per_type, "scene_trial_lift_rate_per_source": per_source,

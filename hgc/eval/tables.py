@@ -18,6 +18,8 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from hgc.sim.dexgraspbench import FRICTION as DEXGRASPBENCH_FRICTION
 
 # The friction each protocol is defined at: ours and the paper's as built (hand and objects
@@ -126,33 +128,41 @@ def selection_table(rows: list[dict]) -> str:
 MASS_BINS = (0.0, 0.1, 0.2, 0.4, 1.5)
 
 
+def mass_bins(masses) -> np.ndarray:
+    """(n,) int: the ``MASS_BINS`` bin of each of ``masses`` (n,) kg (beyond the edges: the end bins)."""
+    edges = np.asarray(MASS_BINS)
+    return np.clip(np.searchsorted(edges, np.asarray(masses, dtype=float), side="right") - 1, 0, len(edges) - 2)
+
+
+def mass_bin_names() -> list[str]:
+    """One name per ``MASS_BINS`` bin, "0.1-0.2" style (kg)."""
+    return [f"{a:g}-{b:g}" for a, b in zip(MASS_BINS[:-1], MASS_BINS[1:], strict=True)]
+
+
 def mass_table(rows: list[dict]) -> str:
     """SR [95%] per bin of the attempted objects' masses (``MASS_BINS``), one column per run.
 
     Reads each run's executed grasps (``grasps_file``, its ``object_id`` and ``success`` per
     attempt) and the masses of its library (``library_root``).
     """
-    import numpy as np
-
     from hgc.eval.intervals import wilson_interval
     from hgc.objects import ObjectLibrary
 
-    edges = np.asarray(MASS_BINS)
+    names = mass_bin_names()
     head = ["| mass (kg) |" + "".join(f" {label(s)} |" for s in rows), "| --- " * (len(rows) + 1) + "|"]
-    cells: list[list[str]] = [[] for _ in range(len(edges) - 1)]
+    cells: list[list[str]] = [[] for _ in names]
     for s in rows:
         grasps = np.load(s["grasps_file"], allow_pickle=False)
         lib = ObjectLibrary(s["library_root"])
         ids, ok = grasps["object_id"].astype(str), grasps["success"].astype(bool)
         mass = {oid: lib.get(oid).mass for oid in set(ids)}
-        m = np.array([mass[i] for i in ids])
-        k = np.clip(np.searchsorted(edges, m, side="right") - 1, 0, len(edges) - 2)
-        for b in range(len(edges) - 1):
+        k = mass_bins([mass[i] for i in ids])
+        for b in range(len(names)):
             n, hit = int(np.sum(k == b)), int(np.sum(ok[k == b]))
             lo, hi = wilson_interval(hit, n)
             objs = len({i for i, j in zip(ids, k, strict=True) if j == b})
             cells[b].append(f"{100 * hit / n:.1f}% [{100 * lo:.0f}, {100 * hi:.0f}] ({n}, {objs} obj.)" if n else "-")
-    body = [f"| {edges[b]:g}-{edges[b + 1]:g} | " + " | ".join(c) + " |" for b, c in enumerate(cells)]
+    body = [f"| {name} | " + " | ".join(c) + " |" for name, c in zip(names, cells, strict=True)]
     return "\n".join(head + body)
 
 

@@ -99,7 +99,6 @@ class SceneGraspWorld:
             m.opt.sleep_tolerance = SLEEP_TOLERANCE
         self.num_objects = len(records)
         self.object_bodies = np.array([m.body(f"obj{i}").id for i in range(len(records))])
-        self.settings = settings
         self.executor = GraspExecutor(m, hand, settings)
         self.idx = self.executor.idx
         self._start = mujoco.MjData(m)
@@ -157,7 +156,7 @@ class SceneGraspWorld:
             d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
         t = d.mocap_pos[0].copy()
         lost, on_step = 0, self.executor.on_step
-        verdict = LiftVerdict(z0) if self.settings.decide_lift else None
+        verdict = LiftVerdict(z0) if self.executor.settings.decide_lift else None
         lift = None
         for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):
             frac = min(1.0, (k + CHUNK) / LIFT_STEPS)
