@@ -3,6 +3,7 @@
     hgc run        the main job: objects, grasps, scenes, train, evaluate   (python -m flows.pipeline)
     hgc objects | grasps | scenes | train | evaluate | predict | serve      (python -m flows.<stage>)
     hgc train-evaluator                                                     (python -m flows.train_evaluator)
+    hgc generator-trials   HGC-Net's own candidates executed in the training scenes (python -m flows.generator_trials)
     hgc replay RESULTS --attempt N   one evaluation attempt again, as a GIF  (python -m flows.replay)
     hgc settings [SECTION ...]                                              every setting and its default
 
@@ -30,6 +31,8 @@ COMMANDS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "train": ("flows.train", ("run", "model", "train"), "train HGC-Net (MLflow run)"),
     "train-evaluator": ("flows.train_evaluator", ("run", "evaluator", "evaluate"),
                         "train the grasp evaluator on every in-scene execution (MLflow run)"),
+    "generator-trials": ("flows.generator_trials", ("run", "hand", "scenes", "evaluator", "evaluate"),
+                         "execute HGC-Net's own candidates in the training scenes (the evaluator's data)"),
     "evaluate": ("flows.evaluate", ("run", "hand", "evaluate"), "evaluate a method in MuJoCo (MLflow run)"),
     "predict": ("flows.predict", ("hand", "scenes", "evaluate"), "grasps from a depth image, intrinsics, camera pose"),
     "replay": ("flows.replay", ("hand", "scenes"), "execute one evaluation attempt again and write it as a GIF"),

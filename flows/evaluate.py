@@ -55,7 +55,7 @@ from hgc.io.objects import OBJECTS_DIR
 from hgc.io.objects import objects_dir as objects_dir_of
 from hgc.io.scenes import SCENES_DIR, stored_views
 from hgc.objects import ObjectLibrary
-from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model
+from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, local_checkpoint
 
 EXPERIMENT = "hgc-evaluate"
 METHODS = ("hgc", "graspit", "oracle", "random")
@@ -373,13 +373,10 @@ def main(args: StageArgs) -> None:
     if x.objects_dir is None and x.seed is None and not x.clearing:
         # fail before the flow when there is nothing to evaluate
         evaluation_views(str(args.data_dir), scene_count(cfg, x.scenes))
-    checkpoint = x.checkpoint
-    if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
-        checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
-    ranker_ckpt = cfg.evaluate.evaluator_checkpoint
-    if ranker_ckpt.startswith(("models:/", "runs:/")):  # evaluate.evaluator_checkpoint: the same conventions
-        local = download_model(ranker_ckpt, tempfile.mkdtemp(prefix="hgc-evaluator-"), args.tracking_uri)
-        cfg = cfg.replace(evaluate=cfg.evaluate.replace(evaluator_checkpoint=str(local)))
+    checkpoint = local_checkpoint(x.checkpoint, args.tracking_uri)
+    # evaluate.evaluator_checkpoint: the same conventions
+    cfg = cfg.replace(evaluate=cfg.evaluate.replace(
+        evaluator_checkpoint=local_checkpoint(cfg.evaluate.evaluator_checkpoint, args.tracking_uri)))
     if x.clearing:
         seed = cfg.run.seed if x.seed is None else x.seed
         out = clearing_flow(cfg, args.data_url, x.method, checkpoint, seed, args.tracking_uri)

@@ -37,7 +37,6 @@ the function directly: no Prefect server is needed to predict.
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -239,11 +238,9 @@ def main(args: StageArgs) -> None:
     x = args.extra
     if x.top < 1:
         raise ValueError(f"--top {x.top}: must be >= 1")
-    checkpoint = x.checkpoint
-    if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
-        from hgc.tracking import download_model
+    from hgc.tracking import local_checkpoint
 
-        checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
+    checkpoint = local_checkpoint(x.checkpoint, args.tracking_uri)
     depth, intrinsics, pose = x.depth, x.intrinsics, x.camera_pose
     if x.from_view:
         depth, intrinsics, pose = export_view(args.config, args.data_dir, *_view(x.from_view), x.out)

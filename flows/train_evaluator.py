@@ -14,7 +14,6 @@ top-2 precision per (view, object) pair, per type.
 from __future__ import annotations
 
 import shutil
-import tempfile
 from pathlib import Path
 
 from prefect import flow, task
@@ -26,10 +25,10 @@ from hgc.config import Config
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.io.objects import OBJECTS_DIR
-from hgc.io.scene_trials import read_scene_trials
+from hgc.io.scene_trials import read_generator_trials, read_scene_trials
 from hgc.io.scenes import SCENES_DIR
 from hgc.model.evaluator_scorer import load_evaluator
-from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, download_model, plot_curves
+from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, local_checkpoint, plot_curves
 from hgc.train.evaluator_data import ExecutionSamples, build_samples, trial_columns
 from hgc.train.evaluator_loop import TRAIN_CROP_FACTOR, predict_samples, sample_metrics, train_evaluator
 from hgc.train.loop import split_views
@@ -45,21 +44,43 @@ def default_out(data_dir: str | Path) -> Path:
     return Path(data_dir) / MODELS_DIR / "grasp-evaluator.pt"
 
 
+def trial_sources(data_dir: str, split: str, data: str, soft: bool = False) -> dict[str, dict]:
+    """{source: trial columns} of ``split`` under ``evaluator.data`` (the test split: always the
+    scenes stage's executions, the only ones its scenes have); ``soft``: soft labels where the
+    executions have re-executions (``evaluator.labels``)."""
+    sources = ("offline",) if split == "test" or data == "offline" else \
+        ("generator",) if data == "generator" else ("offline", "generator")
+    return {s: trial_columns(read_scene_trials(data_dir, split) if s == "offline"
+                             else read_generator_trials(data_dir, split), soft=soft) for s in sources}
+
+
 def split_samples(cfg: Config, data_dir: str, split: str, progress: bool = True) -> dict[str, ExecutionSamples]:
-    """The samples of ``split``: {"train", "val"} for the train split, {"test"} for the test split."""
+    """The samples of ``split``: {"train", "val"} for the train split, {"test"} for the test split,
+    from the executions ``evaluator.data`` names."""
     store = SceneStore(data_dir, split)
     if store.num_views == 0:
         raise FileNotFoundError(f"{data_dir}: no {split}-split views; make them with `python -m flows.scenes`")
-    trials = trial_columns(read_scene_trials(data_dir, split))
     ev, seed = cfg.evaluator, cfg.run.seed
+    sources = trial_sources(data_dir, split, ev.data, soft=ev.labels == "soft")
+
+    def samples(indices, num_points: int, s: int) -> ExecutionSamples:
+        parts = []
+        for source, trials in sources.items():
+            try:
+                parts.append(build_samples(store, indices, trials, num_points, ev.min_target_points, s, progress,
+                                           source))
+            except ValueError:  # none of this source in these views' scenes (generator trials of some batches)
+                continue
+        if not parts:
+            raise ValueError(f"no evaluator samples in {split} views from {', '.join(sources)} executions")
+        return ExecutionSamples.concat(parts)
+
     if split == "test":
-        return {"test": build_samples(store, range(store.num_views), trials, ev.num_points, ev.min_target_points,
-                                      seed + 2, progress)}
+        return {"test": samples(range(store.num_views), ev.num_points, seed + 2)}
     train_idx, val_idx = split_views(store, ev.val_scenes)
-    out = {"train": build_samples(store, train_idx, trials, ev.num_points * TRAIN_CROP_FACTOR, ev.min_target_points,
-                                  seed, progress)}
+    out = {"train": samples(train_idx, ev.num_points * TRAIN_CROP_FACTOR, seed)}
     if val_idx:
-        out["val"] = build_samples(store, val_idx, trials, ev.num_points, ev.min_target_points, seed + 1, progress)
+        out["val"] = samples(val_idx, ev.num_points, seed + 1)
     return out
 
 
@@ -117,13 +138,15 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
         tracker.log_params({"data.dir": str(data_dir), "data.train_samples": len(samples["train"]),
                             "data.val_samples": len(samples.get("val", ())),
                             "data.train_positive_rate": float(samples["train"].lifted.mean()),
+                            "data.train_generator_samples": int((samples["train"].source == "generator").sum()),
                             "hgc_checkpoint": checkpoint or "shipped"})
         store = SceneStore(data_dir, "train")
         train_idx, val_idx = split_views(store, ec.val_scenes)
         library = ObjectLibrary(data_dir)
         val_scene_ids = {store.metadata()["scene_id"][i].as_py() for i in val_idx}
-        trial_scenes = trial_columns(read_scene_trials(data_dir, "train"))["scene_id"]
-        executions = int(sum(sc not in val_scene_ids for sc in trial_scenes))  # the scenes stage's, in train scenes
+        executions = int(sum(sc not in val_scene_ids  # the executions the samples come from, in train scenes
+                             for trials in trial_sources(data_dir, "train", ec.data).values()
+                             for sc in trials["scene_id"]))
         result = None
         predictor = evaluation_predictor(checkpoint, cfg.evaluate, cfg.train.device) if ec.rounds else None
         explore = exploration(cfg, hand)
@@ -212,9 +235,7 @@ def summary(out: dict) -> str:
 def main(args: StageArgs) -> None:
     storage.pulled(args.data_url, SCENES_DIR, MODELS_DIR)
     out = args.extra.out or str(default_out(args.data_dir))
-    checkpoint = args.extra.checkpoint
-    if checkpoint and checkpoint.startswith(("models:/", "runs:/")):
-        checkpoint = str(download_model(checkpoint, tempfile.mkdtemp(prefix="hgc-ckpt-"), args.tracking_uri))
+    checkpoint = local_checkpoint(args.extra.checkpoint, args.tracking_uri)
     print(summary(train_evaluator_flow(args.config, args.data_url, out, args.tracking_uri, checkpoint)))
 
 

@@ -18,6 +18,7 @@ import math
 import os
 import posixpath
 import re
+import tempfile
 import time
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -284,6 +285,14 @@ def download_model(uri: str, dst_dir: str | os.PathLike[str], tracking_uri: str 
     Path(dst_dir).mkdir(parents=True, exist_ok=True)
     local = mlflow.artifacts.download_artifacts(artifact_uri=source, dst_path=str(dst_dir), tracking_uri=tracking_uri)
     return Path(local)
+
+
+def local_checkpoint(ref: str | None, tracking_uri: str = DEFAULT_TRACKING_URI) -> str | None:
+    """A checkpoint reference as a local path: ``models:/`` and ``runs:/`` references downloaded
+    into a new temporary folder (:func:`download_model`); a path or None unchanged."""
+    if not ref or not ref.startswith(("models:/", "runs:/")):
+        return ref
+    return str(download_model(ref, tempfile.mkdtemp(prefix="hgc-ckpt-"), tracking_uri))
 
 
 def plot_curves(tracking_uri: str, run_id: str, keys: list[str]) -> Figure:

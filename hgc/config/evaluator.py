@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Self
+from typing import Literal, Self
 
 from pydantic import model_validator
 
@@ -35,6 +35,21 @@ class EvaluatorConfig(_Section):
     # Each round's validation SR: the selection on the held-out train scenes, executed (~1 min
     # per round at 16 views on 2 cores); False skips it.
     round_validation: bool = True
+    # HGC-Net's own candidates executed in the training scenes (hgc.labels.generator_trials,
+    # `hgc generator-trials`): the best generator_per_object passing candidates of every object,
+    # by HGC-Net's score, in the first generator_views views of each scene (0 = all).
+    generator_per_object: int = 16
+    generator_views: int = 1
+    # What the evaluator learns from: "offline" (the scenes stage's executions), "generator"
+    # (HGC-Net's own executed candidates only) or "mix" (both; generator_weight is the share of
+    # each batch's sampling weight the generator's samples get, 0.5 = half and half).
+    data: Literal["offline", "generator", "mix"] = "offline"
+    generator_weight: float = 0.5
+    # Re-executions of every generator candidate under a small pose error and friction drawn
+    # from 0.5-1.0 (hgc.labels.generator_trials.soft_lifts); labels: "soft" trains on the share
+    # of its executions that lifted, "hard" on the first execution's outcome alone.
+    soft_trials: int = 0
+    labels: Literal["hard", "soft"] = "hard"
 
     @model_validator(mode="after")
     def _check(self) -> Self:
@@ -52,4 +67,8 @@ class EvaluatorConfig(_Section):
         _require(self.rounds >= 0, "evaluator.rounds", "must be >= 0")
         _require(self.round_scenes >= 1, "evaluator.round_scenes", "must be >= 1")
         _require(self.explore_per_object >= 0, "evaluator.explore_per_object", "must be >= 0")
+        _require(self.generator_per_object >= 1, "evaluator.generator_per_object", "must be >= 1")
+        _require(self.generator_views >= 0, "evaluator.generator_views", "must be >= 0 (0 = every view)")
+        _require(0.0 < self.generator_weight < 1.0, "evaluator.generator_weight", "must be in (0, 1)")
+        _require(0 <= self.soft_trials <= 32, "evaluator.soft_trials", "must be in [0, 32]")
         return self

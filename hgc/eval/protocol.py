@@ -49,6 +49,7 @@ from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.objects import ObjectLibrary
 from hgc.sim.dexgraspbench import dexgraspbench_execute, protocol_physics
+from hgc.sim.execution_settings import REFERENCE, ExecutionSettings
 from hgc.sim.scene_grasp import SceneGraspWorld
 
 PER_OBJECT = 2  # grasps executed per object and view (paper: top 2)
@@ -124,7 +125,8 @@ def _both(first: Callable, second: Callable | None) -> Callable:
 def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: Callable, table_half_extent: float,
                    per_object: int = PER_OBJECT, mode: str = "approach", friction: float | None = None,
                    log: Callable[[str], None] | None = None, observe: Callable | None = None,
-                   segment: Callable[[np.ndarray], np.ndarray] | None = None) -> dict:
+                   segment: Callable[[np.ndarray], np.ndarray] | None = None,
+                   settings: ExecutionSettings = REFERENCE) -> dict:
     """Run the protocol on the store's views ``indices``.
 
     Args:
@@ -140,6 +142,8 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
             ``object_index``, the best ``per_object`` grasps of every cluster are executed, each
             sent to the object under its point (:func:`target_of`; none: a failed attempt,
             outcome ``no_object``). Its time counts as the method's.
+        settings: how cheaply each execution is simulated (``hgc.sim.execution_settings``):
+            the evaluation keeps the reference; training data may use the label stage's.
     Returns: {"attempts": [Attempt], "pairs": (view, object) count, "propose_s": [s per view],
         "scenes": number of scenes, "segmentation": summed ``segmentation_agreement`` counts
         (with ``segment``)}.
@@ -153,7 +157,8 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
         v = store.view(int(i))
         if v.scene_id != world_scene:
             records = [library.get(oid) for oid, _ in v.objects]
-            world = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]), table_half_extent)
+            world = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]), table_half_extent,
+                                    settings=settings)
             protocol_physics(world, mode, friction)
             d = mujoco.MjData(world.model)  # each execution starts by copying the resting state into it
             world_scene = v.scene_id

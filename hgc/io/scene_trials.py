@@ -2,10 +2,14 @@
 
 Layout under the data root::
 
-    scenes/<split>/trials-<k:05d>.parquet   every grasp executed in the scenes of batch k
+    scenes/<split>/trials-<k:05d>.parquet      every grasp the label stage executed in the scenes of batch k
+    scenes/<split>/generator-<k:05d>.parquet   HGC-Net's own candidates executed in them
+                                               (``hgc.labels.generator_trials``; the evaluator's
+                                               on-generator data)
 
-Written (temporary name, then rename) before the batch's view table, which marks the batch
-finished (``hgc.io.scenes``): a finished batch always has its trials.
+The label stage's table is written (temporary name, then rename) before the batch's view
+table, which marks the batch finished (``hgc.io.scenes``): a finished batch always has its
+trials. A generator table is written whole or not at all, after its batch is finished.
 """
 
 from __future__ import annotations
@@ -49,6 +53,31 @@ SCENE_TRIAL_SCHEMA = pa.schema([
 ])
 
 
+# HGC-Net's own candidates, executed in a stored scene: one row per execution, proposed from one
+# view's cloud (the proposer's view; every view of the scene can see it).
+GENERATOR_TRIAL_SCHEMA = pa.schema([
+    pa.field("scene_id", pa.string()),
+    pa.field("view_id", pa.string()),  # the view whose cloud proposed it
+    pa.field("object_index", pa.int16()),  # index into the scene's objects
+    pa.field("object_id", pa.string()),
+    pa.field("type", pa.int8()),
+    pa.field("rank", pa.int16()),  # 0 = the object's best passing candidate in that view
+    pa.field("score", pa.float32()),  # the proposer's own score (HGC-Net's graspable probability)
+    # the pose the execution was sent to (palm, object frame at rest), as in SCENE_TRIAL_SCHEMA
+    pa.field("aim_position", pa.list_(pa.float64(), 3)),
+    pa.field("aim_quaternion", pa.list_(pa.float64(), 4)),
+    pa.field("joints", pa.list_(pa.float32(), NUM_JOINTS)),  # rad, the proposed joints closed toward
+    pa.field("success", pa.bool_()),  # lifted > 0.2 m
+    pa.field("outcome", pa.string()),
+    pa.field("lift", pa.float32()),  # m the object rose
+    # re-executions under small pose errors and drawn friction (hgc.labels.generator_trials
+    # soft_lifts; evaluator.soft_trials), and how many of them lifted: the soft label is
+    # (success + soft_lifted) / (1 + soft_trials)
+    pa.field("soft_trials", pa.int16()),
+    pa.field("soft_lifted", pa.int16()),
+])
+
+
 def trials_path(root: str | Path, split: str, batch: int) -> Path:
     return split_dir(root, split) / f"trials-{batch:05d}.parquet"
 
@@ -58,12 +87,14 @@ def scene_trials_table(columns: dict[str, np.ndarray]) -> pa.Table:
     return table_from_columns(SCENE_TRIAL_SCHEMA, columns)
 
 
-def write_scene_trials(root: str | Path, split: str, batch: int, table: pa.Table) -> Path:
-    """Write the trials of one batch atomically (temporary file, then rename); hold the batch's
-    ``hgc.io.scenes.batch_lock``."""
-    final = trials_path(root, split, batch)
+def generator_trials_path(root: str | Path, split: str, batch: int) -> Path:
+    return split_dir(root, split) / f"generator-{batch:05d}.parquet"
+
+
+def _write_whole(table: pa.Table, final: Path) -> Path:
+    """``table`` to ``final`` whole or not at all (a temporary file beside it, then a rename)."""
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.parent / f"{TMP_PREFIX}trials-{batch:05d}-{uuid.uuid4().hex}.parquet"
+    tmp = final.parent / f"{TMP_PREFIX}{final.stem}-{uuid.uuid4().hex}.parquet"
     try:
         pq.write_table(table, tmp)
         os.replace(tmp, final)
@@ -73,16 +104,49 @@ def write_scene_trials(root: str | Path, split: str, batch: int, table: pa.Table
     return final
 
 
-def read_scene_trials(root: str | Path, split: str | None = None) -> pa.Table:
-    """Every in-scene trial of ``split`` (None = all splits), with a ``split`` column added."""
+def write_scene_trials(root: str | Path, split: str, batch: int, table: pa.Table) -> Path:
+    """Write the trials of one batch atomically; hold the batch's ``hgc.io.scenes.batch_lock``."""
+    return _write_whole(table, trials_path(root, split, batch))
+
+
+def write_generator_trials(root: str | Path, split: str, batch: int, table: pa.Table) -> Path:
+    """Write one batch's executed generator candidates (``GENERATOR_TRIAL_SCHEMA``) atomically."""
+    return _write_whole(table.cast(GENERATOR_TRIAL_SCHEMA), generator_trials_path(root, split, batch))
+
+
+def _read_tables(root: str | Path, split: str | None, prefix: str, schema: pa.Schema) -> list[pa.Table]:
     tables = []
     for s in (SPLITS if split is None else (split,)):
         folder = split_dir(root, s)
-        for p in sorted(folder.glob("trials-*.parquet")) if folder.is_dir() else []:
-            t = pq.read_table(p, schema=SCENE_TRIAL_SCHEMA)
+        for p in sorted(folder.glob(f"{prefix}-*.parquet")) if folder.is_dir() else []:
+            t = pq.read_table(p, schema=schema)
             tables.append(t.append_column("split", pa.array([s] * len(t), type=pa.string())))
+    return tables
+
+
+def read_scene_trials(root: str | Path, split: str | None = None) -> pa.Table:
+    """Every in-scene trial of ``split`` (None = all splits), with a ``split`` column added."""
+    tables = _read_tables(root, split, "trials", SCENE_TRIAL_SCHEMA)
     if not tables:
         raise FileNotFoundError(f"{Path(root) / 'scenes'}: no scene trials; run `python -m flows.scenes`")
+    return pa.concat_tables(tables)
+
+
+def generator_batches(root: str | Path, split: str) -> set[int]:
+    """The batches of ``split`` whose generator candidates are executed and stored."""
+    folder = split_dir(root, split)
+    return {int(p.stem.split("-")[1]) for p in folder.glob("generator-*.parquet")} if folder.is_dir() else set()
+
+
+def read_generator_trials(root: str | Path, split: str | None = None) -> pa.Table:
+    """Every executed generator candidate of ``split`` (None = all splits), with a ``split`` column.
+
+    Raises: FileNotFoundError naming the command that makes them.
+    """
+    tables = _read_tables(root, split, "generator", GENERATOR_TRIAL_SCHEMA)
+    if not tables:
+        raise FileNotFoundError(f"{Path(root) / 'scenes'}: no executed generator candidates; run "
+                                "`hgc generator-trials` (python -m flows.generator_trials)")
     return pa.concat_tables(tables)
 
 

@@ -37,7 +37,10 @@ class ExecutionSamples(RowRecords):
     crops: (S, M, POINT_CHANNELS) float32 (``grasp_crops``). globals_: (S, NUM_TYPES + 3)
     float32 (``grasp_globals``). lifted: (S,) bool. type: (S,) int. outcome: (S,) str.
     scene: (S,) str scene id. group: (S,) str "<view id>/<object index>", the (view, object)
-    pair (top-k precision is per pair).
+    pair (top-k precision is per pair). source: (S,) str, where the execution came from:
+    "offline" (the scenes stage's) or "generator" (HGC-Net's own candidates,
+    ``hgc.labels.generator_trials``). label: (S,) float32 in [0, 1], the training target:
+    ``lifted``, or with soft labels the share of the grasp's executions that lifted.
     """
 
     crops: np.ndarray
@@ -47,10 +50,15 @@ class ExecutionSamples(RowRecords):
     outcome: np.ndarray
     scene: np.ndarray
     group: np.ndarray
+    source: np.ndarray
+    label: np.ndarray
 
 
-def trial_columns(table) -> dict[str, np.ndarray]:
-    """The columns of a scene-trial table the samples need, as numpy (aim poses (K, 4, 4) object frame).
+def trial_columns(table, soft: bool = False) -> dict[str, np.ndarray]:
+    """The columns of a scene-trial table the samples need, as numpy (aim poses (K, 4, 4) object
+    frame), and each execution's training ``label``: 1 / 0 for lifted or not, or with ``soft`` and a
+    table with re-executions (``GENERATOR_TRIAL_SCHEMA``'s soft_trials) the share of them all
+    that lifted.
 
     Raises: ValueError when the table has no sent poses (written before ``aim_position``
         existed): re-run ``python -m flows.scenes`` on an empty ``scenes/`` folder.
@@ -68,26 +76,35 @@ def trial_columns(table) -> dict[str, np.ndarray]:
            for name in ("scene_id", "object_index", "type", "success", "outcome")}
     col["aim"] = make_pose(quat_to_matrix(quat), pos)
     col["success"] = np.isin(col["outcome"].astype(str), LIFTED_OUTCOMES)  # the execution as sent lifted
+    col["label"] = col["success"].astype(np.float32)
+    if soft and "soft_trials" in table.column_names:
+        n, k = (np.nan_to_num(np.asarray(table[c].to_numpy(zero_copy_only=False), dtype=np.float32))[rows]
+                for c in ("soft_trials", "soft_lifted"))  # null (no re-executions): 0
+        col["label"] = ((col["success"] + k) / (1.0 + n)).astype(np.float32)
     return col
 
 
 def grasp_samples(view, poses: np.ndarray, targets: np.ndarray, types: np.ndarray, lifted: np.ndarray,
-                  outcome: np.ndarray, num_points: int, rng: np.random.Generator) -> ExecutionSamples:
+                  outcome: np.ndarray, num_points: int, rng: np.random.Generator,
+                  source: str = "offline", label: np.ndarray | None = None) -> ExecutionSamples:
     """Samples of K grasps executed in ``view``'s scene, seen from ``view``.
 
     Args: poses: (K, 4, 4) palm -> world as sent. targets, types: (K,) int. lifted: (K,) bool.
-        outcome: (K,) str.
+        outcome: (K,) str. source: where the executions came from (``ExecutionSamples.source``).
+        label: (K,) float in [0, 1], the training targets (None: ``lifted``).
     """
     points = np.asarray(view.points, dtype=float)
     crops = grasp_crops(points, view.object_index, poses, targets, num_points, rng)
     return ExecutionSamples(crops=crops, globals_=grasp_globals(poses, types, NUM_TYPES),
                             lifted=np.asarray(lifted, dtype=bool), type=np.asarray(types, dtype=int),
                             outcome=np.asarray(outcome).astype(str), scene=np.full(len(poses), view.scene_id),
-                            group=np.array([f"{view.view_id}/{o}" for o in targets]))
+                            group=np.array([f"{view.view_id}/{o}" for o in targets]),
+                            source=np.full(len(poses), source),
+                            label=np.asarray(lifted if label is None else label, dtype=np.float32))
 
 
 def view_samples(view, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
-                 rng: np.random.Generator) -> ExecutionSamples | None:
+                 rng: np.random.Generator, source: str = "offline") -> ExecutionSamples | None:
     """The samples of one view: its scene's executions, cropped from its cloud (None: none seen)."""
     rows = np.flatnonzero(trials["scene_id"] == view.scene_id)
     if len(rows) == 0:
@@ -100,16 +117,17 @@ def view_samples(view, trials: dict[str, np.ndarray], num_points: int, min_targe
         return None
     poses = np.stack([p for _, p in view.objects])[obj] @ trials["aim"][rows]  # palm -> world, as sent
     return grasp_samples(view, poses, obj, trials["type"][rows].astype(int), trials["success"][rows],
-                         trials["outcome"][rows], num_points, rng)
+                         trials["outcome"][rows], num_points, rng, source, trials["label"][rows])
 
 
 def build_samples(store, indices, trials: dict[str, np.ndarray], num_points: int, min_target_points: int,
-                  seed: int, progress: bool = False) -> ExecutionSamples:
-    """The samples of the views ``indices`` of ``store`` (a ``SceneStore``), crops drawn from ``seed``."""
+                  seed: int, progress: bool = False, source: str = "offline") -> ExecutionSamples:
+    """The samples of the views ``indices`` of ``store`` (a ``SceneStore``), crops drawn from ``seed``;
+    ``source`` names where ``trials`` came from (``ExecutionSamples.source``)."""
     parts, t0 = [], time.perf_counter()
     for n, i in enumerate(indices):
         view = store.view(int(i))
-        s = view_samples(view, trials, num_points, min_target_points, np.random.default_rng((seed, int(i))))
+        s = view_samples(view, trials, num_points, min_target_points, np.random.default_rng((seed, int(i))), source)
         if s is not None:
             parts.append(s)
         if progress and (n + 1) % 20 == 0:

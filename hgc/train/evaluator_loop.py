@@ -1,6 +1,7 @@
 """Training the grasp evaluator on execution samples (``hgc.train.evaluator_data``).
 
-Binary cross-entropy on lifted / not lifted, Adam, the checkpoint with the lowest
+Binary cross-entropy on each sample's label (lifted / not, or the share of its executions that
+lifted: ``ExecutionSamples.label``), Adam, the checkpoint with the lowest
 validation log loss kept (validation = held-out train scenes, whole). Training crops may
 hold more points than ``evaluator.num_points`` (``TRAIN_CROP_FACTOR``): each step draws a
 fresh subset of them (augmentation); validation crops hold exactly ``num_points``. Metrics per epoch
@@ -58,6 +59,17 @@ def sample_metrics(probs: np.ndarray, samples: ExecutionSamples, prefix: str) ->
             f"{prefix}/any_rate": top_k_precision(y.astype(float), y, samples.group, 2)}
 
 
+def epoch_indices(train: ExecutionSamples, n: int, generator_weight: float, rng: np.random.Generator) -> np.ndarray:
+    """(n,) the samples of one epoch: a permutation of the samples; with both sources present
+    (``ExecutionSamples.source``), ``n`` drawn with replacement so that the generator's samples
+    make ``generator_weight`` of the draws, whatever their count (``evaluator.generator_weight``)."""
+    generator = train.source == "generator"
+    if generator.all() or not generator.any():
+        return rng.permutation(len(train))[:n]
+    p = np.where(generator, generator_weight / generator.sum(), (1 - generator_weight) / (~generator).sum())
+    return rng.choice(len(train), size=n, replace=True, p=p / p.sum())
+
+
 def train_evaluator(cfg: EvaluatorConfig, train: ExecutionSamples, val: ExecutionSamples | None, out: str | Path,
                     seed: int, log: Callable[[dict[str, float], int], object] | None = None,
                     progress: bool = False) -> EvaluatorResult:
@@ -74,7 +86,7 @@ def train_evaluator(cfg: EvaluatorConfig, train: ExecutionSamples, val: Executio
         raise ValueError(f"{len(train)} training samples: too few for evaluator.batch_size={cfg.batch_size}")
     for epoch in range(1, cfg.epochs + 1):
         model.train()
-        order = rng.permutation(len(train))[:n]
+        order = epoch_indices(train, n, cfg.generator_weight, rng)
         losses = []
         for s in range(0, n, cfg.batch_size):
             idx = np.sort(order[s:s + cfg.batch_size])
@@ -85,7 +97,7 @@ def train_evaluator(cfg: EvaluatorConfig, train: ExecutionSamples, val: Executio
                 noise = torch.randn(crops.shape[0], crops.shape[1], 3) * (cfg.jitter / COORD_SCALE)
                 crops[..., :3] += noise
             glob = torch.from_numpy(train.globals_[idx].astype(np.float32))
-            y = torch.from_numpy(train.lifted[idx].astype(np.float32))
+            y = torch.from_numpy(train.label[idx].astype(np.float32))
             loss = F.binary_cross_entropy_with_logits(model(crops, glob), y)
             opt.zero_grad()
             loss.backward()

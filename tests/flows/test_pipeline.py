@@ -192,16 +192,53 @@ def check_predicted_clusters(root, res: dict, saved) -> None:
     assert sweep_free(hand, grasps, cloud, labels, -0.006).all()
 
 
-def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
-    """The main job trained the grasp evaluator (MLflow run, registered model) and its evaluation
-    ranked by it; `hgc train-evaluator` with one round on its own mistakes (the round's selection
-    pools HGC-Net's and the cloud sampler's candidates) adds the executions it ran and keeps a
-    curve by round."""
-    import json
+def _generator_trials_replay(root, table) -> None:
+    """Each of the first stored generator executions, sent again from its stored aim pose in a
+    fresh world of its scene, ends as stored (the execution is deterministic): the table holds
+    what was executed."""
+    import mujoco
+    import numpy as np
 
+    from hgc.config import load_config
+    from hgc.geometry import make_pose, quat_to_matrix
+    from hgc.hand import load_hand
+    from hgc.io import SceneStore
+    from hgc.objects import ObjectLibrary
+    from hgc.sim.execution_settings import execution_settings
+    from hgc.sim.scene_grasp import SceneGraspWorld
+
+    cfg = load_config("conf/smoke.yaml")
+    hand, library, store = load_hand(cfg.hand.name), ObjectLibrary(root), SceneStore(root, "train")
+    views = {store.view(i).view_id: store.view(i) for i in range(store.num_views)}
+    for row in table.slice(0, 3).to_pylist():
+        v = views[row["view_id"]]
+        world = SceneGraspWorld(hand, [library.get(o) for o, _ in v.objects], np.stack([p for _, p in v.objects]),
+                                cfg.scenes.table_half_extent, settings=execution_settings(cfg.scenes.execution))
+        aim = make_pose(quat_to_matrix(np.array(row["aim_quaternion"])), np.array(row["aim_position"]))
+        palm = v.objects[row["object_index"]][1] @ aim
+        r = world.execute(mujoco.MjData(world.model), palm, row["type"], row["object_index"],
+                          np.array(row["joints"]))
+        assert r.outcome == row["outcome"], (row, r.outcome)
+
+
+def test_grasp_evaluator_cli_rounds_generator_trials_and_ranking(repo_root, smoke_job, tmp_path):
+    """The main job trained the grasp evaluator (MLflow run, registered model) and its evaluation
+    ranked by it. `hgc generator-trials` executes HGC-Net's own best candidates per object in the
+    first view of every train scene and stores them (a rerun skips them); `hgc train-evaluator`
+    learns from them mixed with the offline executions, with one round on its own mistakes (the
+    round's selection pools HGC-Net's and the cloud sampler's candidates), adds the executions
+    it ran and keeps a curve by round. Each generator candidate is executed twice more under pose
+    errors and drawn friction, and the evaluator trains on the share that lifted."""
+    import json
+    import shutil
+
+    import numpy as np
+    import pyarrow.compute as pc
     from mlflow.tracking import MlflowClient
 
+    from hgc.io.scene_trials import read_generator_trials
     from hgc.model.evaluator_scorer import load_evaluator
+    from hgc.train.evaluator_data import trial_columns
 
     root, uri = smoke_job
     client = MlflowClient(tracking_uri=uri)
@@ -209,13 +246,34 @@ def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
     assert runs and all(r.info.status == "FINISHED" for r in runs)
     assert "val/auc" in runs[-1].data.metrics and (root / "models" / "grasp-evaluator.pt").is_file()
     hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
+    data = tmp_path / "data"  # a copy: the other tests keep the smoke job's data as it was
+    for sub in ("objects", "scenes", "models"):
+        shutil.copytree(root / sub, data / sub)
+    generate = [hgc, "generator-trials", "--config", "conf/smoke.yaml", "--data-dir", str(data), "--tracking-uri",
+                uri, "--checkpoint", str(data / "models" / "hgc-net.pt"), "--set", "evaluator.generator_per_object=2",
+                "--set", "evaluate.min_score=0", "--set", "evaluator.soft_trials=2"]
+    r = subprocess.run(generate, cwd=repo_root, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "2 batches executed now (0 already done)" in r.stdout, r.stdout
+    table = read_generator_trials(data, "train")
+    assert table.num_rows > 0 and set(table["view_id"].to_pylist()) <= {"train-00000-v0", "train-00001-v0"}
+    assert pc.max(table["rank"]).as_py() <= 1  # at most 2 per (view, object), ranked from 0
+    assert set(table["soft_trials"].to_pylist()) == {2} and set(table["soft_lifted"].to_pylist()) <= {0, 1, 2}
+    labels = trial_columns(table, soft=True)["label"]
+    assert set(np.round(labels * 3).astype(int).tolist()) <= {0, 1, 2, 3}  # shares of 3 executions
+    _generator_trials_replay(data, table)
+    again = subprocess.run(generate, cwd=repo_root, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0 and "0 batches executed now (2 already done)" in again.stdout, again.stdout
     out = tmp_path / "ev.pt"
-    r = subprocess.run([hgc, "train-evaluator", "--config", "conf/smoke.yaml", "--data-dir", str(root),
+    r = subprocess.run([hgc, "train-evaluator", "--config", "conf/smoke.yaml", "--data-dir", str(data),
                         "--tracking-uri", uri, "--out", str(out), "--set", "evaluator.rounds=1",
-                        "--set", "evaluate.candidates=both"], cwd=repo_root, capture_output=True, text=True,
-                       timeout=600)
+                        "--set", "evaluator.data=mix", "--set", "evaluator.labels=soft",
+                        "--set", "evaluate.candidates=both"], cwd=repo_root,
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     _, _, ckpt = load_evaluator(out)
+    run = client.get_run(ckpt["mlflow_run_id"])
+    assert int(run.data.params["data.train_generator_samples"]) > 0
     first, second = ckpt["rounds"]
     assert second["executions"] > first["executions"] and second["samples"] > first["samples"]
     assert 0.0 <= second["val/sim/success_rate"] <= 1.0 and (tmp_path / "ev-round0.pt").is_file()

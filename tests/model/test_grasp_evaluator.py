@@ -25,7 +25,8 @@ def _samples(n: int, m: int, seed: int) -> ExecutionSamples:
     types = rng.integers(0, 5, n)
     glob = np.c_[np.eye(5, dtype=np.float32)[types], np.tile([0, 0, -1], (n, 1))].astype(np.float32)
     return ExecutionSamples(crops, glob, lifted, types, np.where(lifted, "lifted", "dropped"),
-                            np.full(n, "s"), np.arange(n).astype(str))
+                            np.full(n, "s"), np.arange(n).astype(str), np.full(n, "offline"),
+                            lifted.astype(np.float32))
 
 
 def test_evaluator_learns_a_rule_of_the_crop_and_round_trips(tmp_path):
