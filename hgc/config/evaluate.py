@@ -81,6 +81,13 @@ class EvaluateConfig(_Section):
     # on the grasps a selection really sent, fitted on held-out train scenes
     # (benchmarks/type_bias.py; hgc.eval.ranking.fit_type_bias). 0 = the evaluator as trained.
     type_bias: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    # With ranker evaluator: a local random search around the best refine_top ranked grasps of
+    # every object (hgc.eval.refinement): refine_samples variants each, turned up to refine_turn_deg
+    # about its cloud point or shifted up to refine_shift, the best by P(lift) kept. 0 = off.
+    refine_samples: int = 0
+    refine_top: int = 4
+    refine_shift: float = 0.005  # m
+    refine_turn_deg: float = 5.0
     # Which points make an object for the per-object choice, the sweep check and the evaluator's
     # target flag (issue 25): "simulator" (the views' stored segmentation) or "clusters" (found
     # from the cloud alone, as a robot must: hgc.geometry.segmentation, the table plane by RANSAC,
@@ -122,6 +129,10 @@ class EvaluateConfig(_Section):
         _require(self.graspit_proposals >= 1, "evaluate.graspit_proposals", "must be >= 1")
         _require(self.clearing_scenes >= 1, "evaluate.clearing_scenes", "must be >= 1")
         _require(self.rank_per_object >= 1, "evaluate.rank_per_object", "must be >= 1")
+        _require(0 <= self.refine_samples <= 256, "evaluate.refine_samples", "must be in [0, 256] (0 = off)")
+        _require(self.refine_top >= 1, "evaluate.refine_top", "must be >= 1")
+        _require(0.0 <= self.refine_shift <= 0.03, "evaluate.refine_shift", "must be in [0, 0.03] m")
+        _require(0.0 <= self.refine_turn_deg <= 30.0, "evaluate.refine_turn_deg", "must be in [0, 30] deg")
         _require(0.001 <= self.table_distance <= 0.05, "evaluate.table_distance", "must be in [0.001, 0.05] m")
         _require(0.002 <= self.cluster_radius <= 0.05, "evaluate.cluster_radius", "must be in [0.002, 0.05] m")
         _require(self.cluster_split == 0 or 0.03 <= self.cluster_split <= 1.0, "evaluate.cluster_split",

@@ -50,6 +50,12 @@ class EvaluatorConfig(_Section):
     # of its executions that lifted, "hard" on the first execution's outcome alone.
     soft_trials: int = 0
     labels: Literal["hard", "soft"] = "hard"
+    # Hard negatives: executions of every lifted generator candidate turned by 30 deg or moved 2 cm
+    # back (hgc.labels.generator_trials.HARD_NEGATIVE_ERRORS), stored as samples of their own.
+    hard_negatives: int = 0
+    # Hard-example weighting: each step keeps this share of its batch's largest losses (GraspGen
+    # keeps 75%); 1.0 = every sample.
+    hard_fraction: float = 1.0
 
     @model_validator(mode="after")
     def _check(self) -> Self:
@@ -71,4 +77,6 @@ class EvaluatorConfig(_Section):
         _require(self.generator_views >= 0, "evaluator.generator_views", "must be >= 0 (0 = every view)")
         _require(0.0 < self.generator_weight < 1.0, "evaluator.generator_weight", "must be in (0, 1)")
         _require(0 <= self.soft_trials <= 32, "evaluator.soft_trials", "must be in [0, 32]")
+        _require(0 <= self.hard_negatives <= 16, "evaluator.hard_negatives", "must be in [0, 16]")
+        _require(0.0 < self.hard_fraction <= 1.0, "evaluator.hard_fraction", "must be in (0, 1]")
         return self

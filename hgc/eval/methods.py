@@ -12,6 +12,7 @@ from scipy.spatial import cKDTree
 
 from hgc.eval.protocol import pick_per_object
 from hgc.eval.ranking import rank_by_evaluator
+from hgc.eval.refinement import Refinement, refine_by_evaluator
 from hgc.grasps.cloud_check import pregrasp_free, sweep_free
 from hgc.grasps.cloud_sampler import sample_cloud_grasps
 from hgc.grasps.encoding import GraspCodec, rotation_from_angles
@@ -71,7 +72,7 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
 def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True,
                per_object: int = 2, sweep: bool = False, sweep_clearance: float = 0.0, depth_offset: float = 0.0,
                type_weights=None, sampler=None, use_network: bool = True, scorer=None, rank_per_object: int = 48,
-               rank_fallback: bool = False, type_bias=None):
+               rank_fallback: bool = False, type_bias=None, refine=None):
     """HGC-Net on the view's cloud (``GraspPredictor.predict``), optionally pooled with other
     candidates and re-ranked by the grasp evaluator.
 
@@ -96,6 +97,9 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
             and source are re-ranked by its P(lift) (``hgc.eval.ranking``, ``evaluate.ranker``);
             None = the sources' own scores, pooled. rank_fallback: the unscored rest follows them.
             type_bias: (5,) log-odds added per type to its P(lift) (``evaluate.type_bias``).
+        refine: a ``hgc.eval.refinement.Refinement``: with a scorer, the best ranked grasps of
+            every object are refined by a local search on its P(lift) before the checks, drawn
+            from ``make_rng(0, "refine", view_id)``; None = no refinement.
     """
     final = predictor.codec.joint_final if predictor is not None else None
 
@@ -116,6 +120,10 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
         if scorer is not None:
             grasps = rank_by_evaluator(scorer, sources, view.points.astype(float), view.object_index,
                                        rank_per_object, fallback=rank_fallback, type_bias=type_bias)
+            if refine is not None:
+                grasps = refine_by_evaluator(scorer, grasps, view.points.astype(float), view.object_index, refine.top,
+                                             refine.samples, refine.shift, refine.turn,
+                                             make_rng(0, "refine", view.view_id))
         elif len(sources) == 1:
             grasps = sources[0]
         else:
@@ -147,7 +155,7 @@ def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None, checked: boo
                       ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights,
                       sampler=sampler, use_network=ev.candidates != "sampler",
                       scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object,
-                      rank_fallback=ev.rank_fallback, type_bias=ev.type_bias)
+                      rank_fallback=ev.rank_fallback, type_bias=ev.type_bias, refine=Refinement.from_config(ev))
 
 
 def evaluation_predictor(checkpoint, ev, device: str = "cpu"):

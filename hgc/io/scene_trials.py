@@ -63,6 +63,9 @@ GENERATOR_TRIAL_SCHEMA = pa.schema([
     pa.field("type", pa.int8()),
     pa.field("rank", pa.int16()),  # 0 = the object's best passing candidate in that view
     pa.field("score", pa.float32()),  # the proposer's own score (HGC-Net's graspable probability)
+    # "candidate" (as proposed) or "perturbed" (a hard negative: a lifted candidate turned or moved,
+    # hgc.labels.generator_trials.HARD_NEGATIVE_ERRORS; its rank and score are its candidate's)
+    pa.field("origin", pa.string()),
     # the pose the execution was sent to (palm, object frame at rest), as in SCENE_TRIAL_SCHEMA
     pa.field("aim_position", pa.list_(pa.float64(), 3)),
     pa.field("aim_quaternion", pa.list_(pa.float64(), 4)),

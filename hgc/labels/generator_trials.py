@@ -16,7 +16,11 @@ this stage does that for HGC-Net. Per stored view of a batch of training scenes:
    each time with the palm off by one small pose error (:data:`SOFT_POSE_ERRORS`) and the
    sliding friction of the hand and the objects drawn from :data:`SOFT_FRICTION`. Its soft
    label is the share of its 1 + K executions that lifted (Get a Grip's soft labels): a grasp
-   that holds only exactly as sent, or only at friction 1, scores low.
+   that holds only exactly as sent, or only at friction 1, scores low;
+5. with ``evaluator.hard_negatives`` = H > 0, each candidate that lifted is executed H more
+   times turned or moved by a large error (:data:`HARD_NEGATIVE_ERRORS`), each its own row
+   (origin "perturbed") with its own outcome: grasps near a good one that mostly fail, the
+   cases a ranker confuses most.
 
 One row per execution (``hgc.io.scene_trials.GENERATOR_TRIAL_SCHEMA``), with the pose it was
 sent to in the object's frame, so that every view of the scene can see it as a sample
@@ -46,6 +50,9 @@ SOFT_POSE_ERRORS = (("tilt", np.deg2rad(5.0)), ("sideways", 0.005), ("inplane", 
 # Sliding friction of the hand's and the objects' geoms, drawn uniformly per re-execution:
 # rubber-like fingertips on plastic, cardboard and metal (~0.5-1.0; MuJoCo's default is 1.0).
 SOFT_FRICTION = (0.5, 1.0)
+# Hard negatives (GraspGen's): a candidate that lifted, turned by 30 deg (about its approach, or
+# tilting it) or moved 2 cm back along its approach, executed at the built friction, in turn.
+HARD_NEGATIVE_ERRORS = (("inplane", np.deg2rad(30.0)), ("tilt", np.deg2rad(30.0)), ("depth", -0.02))
 
 
 def generator_method(predictor, hand, cfg):
@@ -90,30 +97,68 @@ def soft_lifts(world, d: mujoco.MjData, palm: np.ndarray, type_index: int, targe
     return lifted
 
 
-def attempts_table(attempts, store, indices, soft: dict | None = None) -> pa.Table:
-    """``GENERATOR_TRIAL_SCHEMA`` rows of executed attempts (``hgc.eval.protocol.Attempt``), each
-    with its rank among its object's attempts in its view; ``soft``: attempt position ->
-    (re-executions, lifted) from :func:`soft_lifts`."""
-    scene_of = {store.view(int(i)).view_id: store.view(int(i)).scene_id for i in indices}
-    rows, rank = [], {}
-    for n, a in enumerate(attempts):
-        if a.object_index < 0:
-            continue
-        trials, lifted = (soft or {}).get(n, (0, 0))
-        key = (a.view_id, a.object_index)
-        rank[key] = rank.get(key, -1) + 1
-        aim = np.linalg.inv(a.object_pose) @ a.palm_pose  # palm -> object at rest
-        rows.append({"scene_id": scene_of[a.view_id], "view_id": a.view_id, "object_index": a.object_index,
-                     "object_id": a.object_id, "type": a.type, "rank": rank[key], "score": a.score,
-                     "aim_position": aim[:3, 3].tolist(), "aim_quaternion": matrix_to_quat(aim[:3, :3]).tolist(),
-                     "joints": np.asarray(a.joints, dtype=float).tolist(), "success": a.success,
-                     "outcome": a.outcome, "lift": a.lift, "soft_trials": trials, "soft_lifted": lifted})
-    return pa.Table.from_pylist(rows, schema=GENERATOR_TRIAL_SCHEMA)
+def hard_negative_poses(palm: np.ndarray, centre: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """(count, 4, 4) palm -> world poses: a lifted grasp ``palm`` (4, 4) moved by the errors of
+    :data:`HARD_NEGATIVE_ERRORS` in turn, turns about ``centre`` (3,) m (the target's centre)."""
+    out = np.empty((count, 4, 4))
+    for j in range(count):
+        kind, amount = HARD_NEGATIVE_ERRORS[j % len(HARD_NEGATIVE_ERRORS)]
+        out[j] = perturb_poses(palm[None], np.asarray(centre, float)[None], kind, amount, rng)[0]
+    return out
+
+
+def _row(a, scene_id: str, rank: int, palm: np.ndarray, outcome: str, success: bool, lift: float, origin: str,
+         soft: tuple[int, int] = (0, 0)) -> dict:
+    aim = np.linalg.inv(a.object_pose) @ palm  # palm -> object at rest
+    return {"scene_id": scene_id, "view_id": a.view_id, "object_index": a.object_index, "object_id": a.object_id,
+            "type": a.type, "rank": rank, "score": a.score, "origin": origin, "aim_position": aim[:3, 3].tolist(),
+            "aim_quaternion": matrix_to_quat(aim[:3, :3]).tolist(), "joints": np.asarray(a.joints, float).tolist(),
+            "success": success, "outcome": outcome, "lift": lift, "soft_trials": soft[0], "soft_lifted": soft[1]}
+
+
+def generator_rows(store, indices, attempts, hand, library, cfg) -> list[dict]:
+    """``GENERATOR_TRIAL_SCHEMA`` rows of the executed candidates (``hgc.eval.protocol.Attempt``),
+    each ranked among its object's candidates in its view, with its soft re-executions
+    (``evaluator.soft_trials``) and, for those that lifted, ``evaluator.hard_negatives``
+    executed perturbations (origin "perturbed"). Each scene draws from ``make_rng(run.seed,
+    "soft", scene_id)``."""
+    from hgc.sim.scene_grasp import SceneGraspWorld
+
+    ec = cfg.evaluator
+    views = {}
+    for i in indices:
+        v = store.view(int(i))
+        views[v.view_id] = v
+    by_scene = defaultdict(list)
+    for a in attempts:
+        if a.object_index >= 0:  # a cluster of table points has no target: nothing was executed
+            by_scene[views[a.view_id].scene_id].append(a)
+    rows, rank = [], defaultdict(int)
+    for scene_id, mine in by_scene.items():
+        world = d = None
+        if ec.soft_trials or ec.hard_negatives:
+            v = views[mine[0].view_id]
+            world = SceneGraspWorld(hand, [library.get(o) for o, _ in v.objects], np.stack([p for _, p in v.objects]),
+                                    cfg.scenes.table_half_extent, settings=execution_settings(cfg.scenes.execution))
+            d = mujoco.MjData(world.model)
+        rng = make_rng(cfg.run.seed, "soft", scene_id)
+        for a in mine:
+            k = rank[(a.view_id, a.object_index)]
+            rank[(a.view_id, a.object_index)] += 1
+            soft = (ec.soft_trials, soft_lifts(world, d, a.palm_pose, a.type, a.object_index, a.joints,
+                                               ec.soft_trials, rng)) if ec.soft_trials else (0, 0)
+            rows.append(_row(a, scene_id, k, a.palm_pose, a.outcome, a.success, a.lift, "candidate", soft))
+            if a.success and ec.hard_negatives:
+                for pose in hard_negative_poses(a.palm_pose, world.poses[a.object_index][:3, 3], ec.hard_negatives,
+                                                rng):
+                    r = world.execute(d, pose, a.type, a.object_index, a.joints)
+                    rows.append(_row(a, scene_id, k, pose, r.outcome, bool(r.success), float(r.lift), "perturbed"))
+    return rows
 
 
 def execute_generator_batch(store, batch: int, hand, library, propose, cfg, log=None) -> tuple[pa.Table, dict]:
     """Execute ``propose``'s candidates (:func:`generator_method`) on the views of one batch of
-    training scenes; returns the rows and the batch's figures."""
+    training scenes, with their re-executions; returns the rows and the batch's figures."""
     from hgc.eval.protocol import evaluate_views
 
     ec = cfg.evaluator
@@ -122,40 +167,16 @@ def execute_generator_batch(store, batch: int, hand, library, propose, cfg, log=
     result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
                             per_object=ec.generator_per_object, mode="approach", log=log,
                             settings=execution_settings(cfg.scenes.execution))
-    soft = soft_labels(store, indices, result["attempts"], hand, library, cfg) if ec.soft_trials else None
-    table = attempts_table(result["attempts"], store, indices, soft)
-    lifted = table["success"].to_numpy(zero_copy_only=False)
-    soft_n = int(np.sum(table["soft_trials"].to_numpy()))
+    table = pa.Table.from_pylist(generator_rows(store, indices, result["attempts"], hand, library, cfg),
+                                 schema=GENERATOR_TRIAL_SCHEMA)
+    col = {c: table[c].to_numpy(zero_copy_only=False) for c in ("success", "origin", "soft_trials", "soft_lifted")}
+    cand = col["origin"] == "candidate"
+    soft_n = int(col["soft_trials"].sum())
     return table, {"batch": batch, "views": len(indices), "executions": len(table) + soft_n,
-                   "candidates": len(table), "lifted": int(lifted.sum()), "soft_executions": soft_n,
-                   "soft_lifted": int(np.sum(table["soft_lifted"].to_numpy())),
+                   "candidates": int(cand.sum()), "lifted": int(col["success"][cand].sum()),
+                   "soft_executions": soft_n, "soft_lifted": int(col["soft_lifted"].sum()),
+                   "hard_negatives": int((~cand).sum()), "hard_negatives_lifted": int(col["success"][~cand].sum()),
                    "propose_s": float(np.sum(result["propose_s"])), "seconds": time.perf_counter() - t0}
-
-
-def soft_labels(store, indices, attempts, hand, library, cfg) -> dict[int, tuple[int, int]]:
-    """attempt position -> (``evaluator.soft_trials``, lifted) for every attempt on an object, each
-    scene's re-executions drawn from ``make_rng(run.seed, "soft", scene_id)``."""
-    from hgc.sim.scene_grasp import SceneGraspWorld
-
-    trials = cfg.evaluator.soft_trials
-    views = {}
-    for i in indices:
-        v = store.view(int(i))
-        views[v.view_id] = v
-    by_scene = defaultdict(list)
-    for n, a in enumerate(attempts):
-        if a.object_index >= 0:
-            by_scene[views[a.view_id].scene_id].append(n)
-    out = {}
-    for scene_id, rows in by_scene.items():
-        v = views[attempts[rows[0]].view_id]
-        world = SceneGraspWorld(hand, [library.get(o) for o, _ in v.objects], np.stack([p for _, p in v.objects]),
-                                cfg.scenes.table_half_extent, settings=execution_settings(cfg.scenes.execution))
-        d, rng = mujoco.MjData(world.model), make_rng(cfg.run.seed, "soft", scene_id)
-        for n in rows:
-            a = attempts[n]
-            out[n] = (trials, soft_lifts(world, d, a.palm_pose, a.type, a.object_index, a.joints, trials, rng))
-    return out
 
 
 def run_generator_batch(data_dir: str, batch: int, cfg, checkpoint: str | None = None) -> dict:

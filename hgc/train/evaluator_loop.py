@@ -59,6 +59,15 @@ def sample_metrics(probs: np.ndarray, samples: ExecutionSamples, prefix: str) ->
             f"{prefix}/any_rate": top_k_precision(y.astype(float), y, samples.group, 2)}
 
 
+def hardest_mean(losses: torch.Tensor, fraction: float) -> torch.Tensor:
+    """The mean of the largest ``fraction`` of ``losses`` (B,) (at least one; 1.0 = all of them):
+    hard-example weighting (``evaluator.hard_fraction``)."""
+    if fraction >= 1.0:
+        return losses.mean()
+    k = max(1, int(round(fraction * losses.numel())))
+    return torch.topk(losses, k).values.mean()
+
+
 def epoch_indices(train: ExecutionSamples, n: int, generator_weight: float, rng: np.random.Generator) -> np.ndarray:
     """(n,) the samples of one epoch: a permutation of the samples; with both sources present
     (``ExecutionSamples.source``), ``n`` drawn with replacement so that the generator's samples
@@ -98,7 +107,8 @@ def train_evaluator(cfg: EvaluatorConfig, train: ExecutionSamples, val: Executio
                 crops[..., :3] += noise
             glob = torch.from_numpy(train.globals_[idx].astype(np.float32))
             y = torch.from_numpy(train.label[idx].astype(np.float32))
-            loss = F.binary_cross_entropy_with_logits(model(crops, glob), y)
+            loss = hardest_mean(F.binary_cross_entropy_with_logits(model(crops, glob), y, reduction="none"),
+                                cfg.hard_fraction)
             opt.zero_grad()
             loss.backward()
             opt.step()

@@ -101,3 +101,29 @@ def test_type_bias_recalibrates_each_type_to_its_lift_rate():
     assert abs(q[types == 0].mean() - lifted[types == 0].mean()) < 1e-3
     assert abs(q[types == 1].mean() - lifted[types == 1].mean()) < 1e-3
     assert np.allclose(with_type_bias(np.array([0.3, 0.7]), np.array([0, 1]), np.zeros(5)), [0.3, 0.7])
+
+
+def test_hardest_mean_keeps_the_largest_losses_like_a_sorted_reference():
+    import torch
+
+    from hgc.train.evaluator_loop import hardest_mean
+
+    rng = np.random.default_rng(3)
+    for n, fraction in ((256, 0.75), (7, 0.5), (5, 0.01), (64, 1.0)):
+        losses = rng.exponential(size=n)
+        k = max(1, int(round(fraction * n)))
+        reference = np.mean(sorted(losses.tolist(), reverse=True)[:k])
+        assert float(hardest_mean(torch.tensor(losses), fraction)) == pytest.approx(reference)
+
+
+def test_epoch_indices_give_the_generator_its_share_of_the_draws():
+    from hgc.train.evaluator_loop import epoch_indices
+
+    s = _samples(1000, 8, 0)
+    source = np.where(np.arange(1000) < 100, "generator", "offline")  # 10% of the samples
+    mixed = s.select(np.arange(1000))
+    mixed = type(s)(**{**{f: getattr(mixed, f) for f in mixed.__dataclass_fields__}, "source": source})
+    draws = epoch_indices(mixed, 20000, 0.5, np.random.default_rng(0))
+    assert abs(np.mean(draws < 100) - 0.5) < 0.02  # half the draws, from a tenth of the samples
+    only = epoch_indices(s, 1000, 0.5, np.random.default_rng(0))  # one source: a plain permutation
+    assert sorted(only.tolist()) == list(range(1000))
