@@ -31,7 +31,7 @@ from hgc.model.evaluator_scorer import load_evaluator
 from hgc.tracking import DEFAULT_TRACKING_URI, Tracker, local_checkpoint, plot_curves
 from hgc.train.evaluator_data import ExecutionSamples, build_samples, trial_columns
 from hgc.train.evaluator_loop import TRAIN_CROP_FACTOR, predict_samples, sample_metrics, train_evaluator
-from hgc.train.loop import split_views
+from hgc.train.loop import first_scene_views, split_views
 from hgc.train.metrics import calibration
 
 EXPERIMENT = "hgc-evaluator"
@@ -78,10 +78,34 @@ def split_samples(cfg: Config, data_dir: str, split: str, progress: bool = True)
     if split == "test":
         return {"test": samples(range(store.num_views), ev.num_points, seed + 2)}
     train_idx, val_idx = split_views(store, ev.val_scenes)
+    train_idx = first_scene_views(store, train_idx, ev.train_fraction)
     out = {"train": samples(train_idx, ev.num_points * TRAIN_CROP_FACTOR, seed)}
     if val_idx:
         out["val"] = samples(val_idx, ev.num_points, seed + 1)
     return out
+
+
+def generator_val_samples(cfg: Config, data_dir: str) -> ExecutionSamples | None:
+    """HGC-Net's own candidates (not the hard negatives) executed in the held-out train scenes, as
+    samples with their first outcome: the candidates the evaluator ranks at test time, where its
+    calibration per type is read. None when none were executed there."""
+    import pyarrow.compute as pc
+
+    store = SceneStore(data_dir, "train")
+    _, val_idx = split_views(store, cfg.evaluator.val_scenes)
+    try:
+        table = read_generator_trials(data_dir, "train")
+    except FileNotFoundError:
+        return None
+    table = table.filter(pc.equal(table["origin"], "candidate"))
+    if not val_idx or table.num_rows == 0:
+        return None
+    ev = cfg.evaluator
+    try:
+        return build_samples(store, val_idx, trial_columns(table), ev.num_points, ev.min_target_points,
+                             cfg.run.seed + 3, source="generator")
+    except ValueError:  # no generator execution in the validation scenes
+        return None
 
 
 def per_type_metrics(probs, samples: ExecutionSamples, type_names: list[str], prefix: str) -> dict[str, float]:
@@ -143,8 +167,8 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
         store = SceneStore(data_dir, "train")
         train_idx, val_idx = split_views(store, ec.val_scenes)
         library = ObjectLibrary(data_dir)
-        val_scene_ids = {store.metadata()["scene_id"][i].as_py() for i in val_idx}
-        executions = int(sum(sc not in val_scene_ids  # the executions the samples come from, in train scenes
+        used = {store.metadata()["scene_id"][i].as_py() for i in first_scene_views(store, train_idx, ec.train_fraction)}
+        executions = int(sum(sc in used  # the executions the samples come from (train scenes used)
                              for trials in trial_sources(data_dir, "train", ec.data).values()
                              for sc in trials["scene_id"]))
         result = None
@@ -187,6 +211,13 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
             reliability = calibration(probs, ts.lifted)
             tracker.log_metrics(test, step=len(rounds))
             tracker.log_dict(reliability, "test_reliability.json")
+        ranked = generator_val_samples(cfg, data_dir)
+        if ranked is not None:  # the evaluator's calibration on the candidates it ranks, per type
+            probs = predict_samples(model, ranked)
+            test.update({**sample_metrics(probs, ranked, "val_generator"),
+                         **per_type_metrics(probs, ranked, hand.type_names, "val_generator"),
+                         "val_generator/samples": float(len(ranked))})
+            tracker.log_metrics(test, step=len(rounds))
         tracker.log_dict(rounds, "rounds.json")
         save_evaluator(out, model, ec, result.best_epoch, metrics={**result.best_metrics, **test},
                        mlflow_run_id=tracker.run_id, rounds=rounds)
@@ -215,7 +246,22 @@ def train_evaluator_flow(cfg: Config, data_dir: str = "data", out: str | None = 
     return result
 
 
-def summary(out: dict) -> str:
+def calibration_lines(metrics: dict, type_names: list[str], prefix: str = "val_generator") -> list[str]:
+    """Per type: the lifted rate against the mean P(lift) of ``prefix``'s samples (none: no lines)."""
+    if f"{prefix}/samples" not in metrics:
+        return []
+    nan = float("nan")
+    rows = [f"calibration on HGC-Net's candidates in the validation scenes ({metrics[f'{prefix}/samples']:.0f} "
+            "samples):", f"{'type':<20}{'lifted':>8}{'mean P':>8}{'AUC':>8}"]
+    for name in ["", *type_names]:
+        key = f"{prefix}/{name}/" if name else f"{prefix}/"
+        if f"{key}positive_rate" in metrics:
+            rows.append(f"{name or 'all':<20}{metrics[f'{key}positive_rate']:>8.3f}"
+                        f"{metrics.get(f'{key}mean_p', nan):>8.3f}{metrics.get(f'{key}auc', nan):>8.3f}")
+    return rows
+
+
+def summary(out: dict, type_names: list[str] | None = None) -> str:
     b, t = out["best"], out["test"]
     nan = float("nan")
     return "\n".join([
@@ -229,14 +275,16 @@ def summary(out: dict) -> str:
         *([f"{'round':<6}{'samples':>9}{'executions':>11}{'val AUC':>9}{'val top-2':>10}{'val SR':>8}"]
           + [f"{r['round']:<6}{r['samples']:>9}{r['executions']:>11}{r.get('val/auc', nan):>9.3f}"
              f"{r.get('val/top2_precision', nan):>10.3f}{r.get('val/sim/success_rate', nan):>8.3f}"
-             for r in out["rounds"]] if len(out.get("rounds", ())) > 1 else [])])
+             for r in out["rounds"]] if len(out.get("rounds", ())) > 1 else []),
+        *calibration_lines(t, type_names or [])])
 
 
 def main(args: StageArgs) -> None:
     storage.pulled(args.data_url, SCENES_DIR, MODELS_DIR)
     out = args.extra.out or str(default_out(args.data_dir))
     checkpoint = local_checkpoint(args.extra.checkpoint, args.tracking_uri)
-    print(summary(train_evaluator_flow(args.config, args.data_url, out, args.tracking_uri, checkpoint)))
+    out_ = train_evaluator_flow(args.config, args.data_url, out, args.tracking_uri, checkpoint)
+    print(summary(out_, load_hand(args.config.hand.name).type_names))
 
 
 def build_parser():

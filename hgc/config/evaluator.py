@@ -53,6 +53,9 @@ class EvaluatorConfig(_Section):
     # Hard negatives: executions of every lifted generator candidate turned by 30 deg or moved 2 cm
     # back (hgc.labels.generator_trials.HARD_NEGATIVE_ERRORS), stored as samples of their own.
     hard_negatives: int = 0
+    # The share of the training scenes (the first ones by scene id, validation scenes apart)
+    # whose executions the evaluator learns from: the points of a learning curve. 1.0 = all.
+    train_fraction: float = 1.0
     # Hard-example weighting: each step keeps this share of its batch's largest losses (GraspGen
     # keeps 75%); 1.0 = every sample.
     hard_fraction: float = 1.0
@@ -79,4 +82,5 @@ class EvaluatorConfig(_Section):
         _require(0 <= self.soft_trials <= 32, "evaluator.soft_trials", "must be in [0, 32]")
         _require(0 <= self.hard_negatives <= 16, "evaluator.hard_negatives", "must be in [0, 16]")
         _require(0.0 < self.hard_fraction <= 1.0, "evaluator.hard_fraction", "must be in (0, 1]")
+        _require(0.0 < self.train_fraction <= 1.0, "evaluator.train_fraction", "must be in (0, 1]")
         return self

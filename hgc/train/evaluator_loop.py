@@ -54,7 +54,7 @@ def sample_metrics(probs: np.ndarray, samples: ExecutionSamples, prefix: str) ->
     cal = calibration(probs, y)
     return {f"{prefix}/loss": float(-np.mean(y * np.log(p) + (~y) * np.log(1 - p))),
             f"{prefix}/auc": roc_auc(probs, y), f"{prefix}/ece": cal["ece"], f"{prefix}/brier": cal["brier"],
-            f"{prefix}/positive_rate": float(y.mean()),
+            f"{prefix}/positive_rate": float(y.mean()), f"{prefix}/mean_p": float(np.mean(probs)),
             f"{prefix}/top2_precision": top_k_precision(probs, y, samples.group, 2),
             f"{prefix}/any_rate": top_k_precision(y.astype(float), y, samples.group, 2)}
 

@@ -68,6 +68,15 @@ def split_views(store, val_scenes: int) -> tuple[list[int], list[int]]:
     return train, [i for i, s in enumerate(scene_ids) if s in held]
 
 
+def first_scene_views(store, indices: list[int], fraction: float) -> list[int]:
+    """The views among ``indices`` of the first ``ceil(fraction * scenes)`` of their scenes by
+    scene id (at least one scene): a learning curve's nested subsets."""
+    ids = store.metadata()["scene_id"].to_pylist()
+    scenes = sorted({ids[i] for i in indices})
+    keep = set(scenes[:max(1, int(np.ceil(fraction * len(scenes))))])
+    return [i for i in indices if ids[i] in keep]
+
+
 def epoch_order(n: int, seed: int, epoch: int, max_views: int, batch_size: int) -> np.ndarray:
     """(steps, batch_size) view indices of one epoch: a seeded permutation, capped, whole batches only."""
     order = np.random.default_rng((seed, epoch, 7)).permutation(n)

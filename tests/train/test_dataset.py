@@ -147,3 +147,18 @@ def test_soft_target_carries_each_positives_score(view, codec):
     for j, c in zip(s["point"].numpy(), s["type"].numpy(), strict=True):
         src = np.flatnonzero((scored.type == c) & np.all(scored.points[scored.point] == pts[j], axis=1))
         assert len(src) == 1 and np.isclose(scored.scores[src[0]], target[j, c], atol=1e-6)
+
+
+def test_first_scene_views_are_nested_subsets_of_whole_scenes():
+    import pyarrow as pa
+
+    from hgc.train.loop import first_scene_views
+
+    class Store:  # the store's metadata table only: two views per scene, scenes out of id order
+        def metadata(self):
+            return pa.table({"scene_id": [f"train-{s:05d}" for s in (3, 3, 0, 0, 2, 2, 1, 1)]})
+
+    indices = list(range(8))
+    quarter, half, whole = (first_scene_views(Store(), indices, f) for f in (0.25, 0.5, 1.0))
+    assert quarter == [2, 3] and half == [2, 3, 6, 7] and whole == indices
+    assert first_scene_views(Store(), indices, 0.01) == [2, 3]  # at least one scene
