@@ -1,0 +1,103 @@
+"""Evaluator variants, each trained and then evaluated in MuJoCo on the same new scenes: the table
+of issue 30 (training data x labels x refinement) and the learning curve.
+
+    python benchmarks/evaluator_variants.py --data-dir data/large --config conf/large.yaml \\
+        --variant offline="evaluator.data=offline" --variant mix="evaluator.data=mix" \\
+        --variant mix-soft="evaluator.data=mix evaluator.labels=soft" \\
+        --seed 11 --scenes 10 --layouts dense,structured --refine 0,16 [--out docs/img/variants.json]
+
+    # the learning curve: the same variant on nested shares of the training scenes
+    python benchmarks/evaluator_variants.py ... --curve 0.125,0.25,0.5,1 --variant mix="evaluator.data=mix"
+
+Each variant is ``NAME="key=value key=value"`` (``--set`` overrides of the training); with
+``--curve`` every variant is trained once per share (``evaluator.train_fraction``). A variant's
+checkpoint (``<data-dir>/models/variants/<name>.pt``) and each evaluation's results
+(``<data-dir>/eval/variants/<name>-<layout>-refine<k>.json``) are kept: a rerun skips what is
+done. The evaluations run ``hgc evaluate --seed S --scenes N`` with the variant as
+``evaluate.evaluator_checkpoint`` (approach mode, top 2 per object). Prints one row per
+(variant, layout, refinement) with SR / CR, 95% intervals, attempts and MLflow run ids, and
+per-type SR; ends with one JSON line (also written to ``--out``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+
+def run(cmd: list[str]) -> None:
+    print("$ " + " ".join(shlex.quote(c) for c in cmd), flush=True)
+    r = subprocess.run(cmd, stdout=sys.stdout, stderr=sys.stderr)
+    if r.returncode != 0:
+        raise SystemExit(f"failed ({r.returncode}): {' '.join(cmd)}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data-dir", required=True)
+    p.add_argument("--config", default=None)
+    p.add_argument("--tracking-uri", default=None, help="MLflow store (default: the commands' default)")
+    p.add_argument("--variant", action="append", required=True, metavar='NAME="key=value ..."')
+    p.add_argument("--curve", default="", help="shares of the training scenes, e.g. 0.125,0.25,0.5,1")
+    p.add_argument("--seed", type=int, required=True, help="the new test scenes' seed (not 0 or 7)")
+    p.add_argument("--scenes", type=int, default=10)
+    p.add_argument("--layouts", default="dense,structured")
+    p.add_argument("--refine", default="0", help="evaluate.refine_samples values, e.g. 0,16")
+    p.add_argument("--out", default=None)
+    a = p.parse_args()
+    hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
+    common = (["--config", a.config] if a.config else []) + ["--data-dir", a.data_dir] + \
+        (["--tracking-uri", a.tracking_uri] if a.tracking_uri else [])
+    variants = []
+    for spec in a.variant:
+        name, _, sets = spec.partition("=")
+        if not name or not sets:
+            raise SystemExit(f'--variant {spec!r}: write NAME="key=value key=value"')
+        for share in ([float(x) for x in a.curve.split(",")] if a.curve else [None]):
+            label = name if share is None else f"{name}-{share:g}"
+            extra = sets.split() + ([f"evaluator.train_fraction={share}"] if share is not None else [])
+            variants.append((label, extra, share))
+    rows = []
+    for label, sets, share in variants:
+        ckpt = Path(a.data_dir) / "models" / "variants" / f"{label}.pt"
+        if not ckpt.is_file():
+            run([hgc, "train-evaluator", *common, "--out", str(ckpt), *sum((["--set", s] for s in sets), [])])
+        for layout in a.layouts.split(","):
+            for k in (int(x) for x in a.refine.split(",")):
+                res = Path(a.data_dir) / "eval" / "variants" / f"{label}-{layout}-refine{k}.json"
+                if not res.is_file():
+                    run([hgc, "evaluate", *common, "--seed", str(a.seed), "--scenes", str(a.scenes), "--out", str(res),
+                         "--set", f"scenes.layout={layout}", "--set", f"evaluate.evaluator_checkpoint={ckpt}",
+                         "--set", f"evaluate.refine_samples={k}", "--set", "evaluate.pictures=0",
+                         "--set", "evaluate.replays=false"])
+                out = json.loads(res.read_text())
+                rows.append({"variant": label, "share": share, "layout": layout, "refine": k,
+                             "success_rate": out["success_rate"], "success_rate_ci95": out["success_rate_ci95"],
+                             "completion_rate": out["completion_rate"],
+                             "completion_rate_ci95": out["completion_rate_ci95"], "attempts": out["attempts"],
+                             "time_per_view_s": out.get("time_per_view_s"), "run_id": out.get("mlflow_run_id"),
+                             "per_type": {n: (t["attempts"], t["success_rate"]) for n, t in out["per_type"].items()}})
+    print(f"\n{'variant':<22}{'layout':<12}{'refine':>7}{'SR':>8}{'95% CI':>16}{'CR':>8}{'95% CI':>16}"
+          f"{'attempts':>9}{'s/view':>8}  run")
+    for r in rows:
+        lo, hi = r["success_rate_ci95"]
+        clo, chi = r["completion_rate_ci95"]
+        print(f"{r['variant']:<22}{r['layout']:<12}{r['refine']:>7}{r['success_rate']:>8.1%}"
+              f"{f'[{lo:.1%}, {hi:.1%}]':>16}{r['completion_rate']:>8.1%}{f'[{clo:.1%}, {chi:.1%}]':>16}"
+              f"{r['attempts']:>9}{(r['time_per_view_s'] or 0):>8.2f}  {(r['run_id'] or '')[:8]}")
+        print("    per type (attempts, SR): " + ", ".join(
+            f"{n} {t[0]} {t[1]:.0%}" if t[1] is not None else f"{n} 0" for n, t in r["per_type"].items()))
+    line = json.dumps({"seed": a.seed, "scenes": a.scenes, "rows": rows})
+    if a.out:
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.out).write_text(line + "\n")
+    print(line)
+
+
+if __name__ == "__main__":
+    main()
