@@ -33,7 +33,6 @@ import numpy as np
 
 from hgc.config import load_config
 from hgc.hand import load_hand
-from hgc.hand.collision import make_manager
 from hgc.io.grasps import read_object_grasps
 from hgc.labels.scene_grasps import (
     Proposals,
@@ -41,11 +40,10 @@ from hgc.labels.scene_grasps import (
     scene_proposals,
     store_proposals,
     surface_points,
-    table_fcl,
+    target_obstacles,
 )
 from hgc.labels.views import scene_object_pool, settle_objects
 from hgc.objects import ObjectLibrary
-from hgc.objects.collision import fcl_objects
 from hgc.rng import make_rng
 from hgc.sim.execution_settings import EXECUTION_SETTINGS
 from hgc.sim.scene_grasp import SceneGraspWorld
@@ -63,17 +61,18 @@ def draw_executions(root, hand, lib, cfg, first_scene: int, wanted: int):
         rng = make_rng(cfg.run.seed, "scenes", "train", k)
         _, records, settled = settle_objects(lib, pool, sc.objects_per_scene, sc, rng)
         poses = settled.poses
-        parts = [fcl_objects(r, T) for r, T in zip(records, poses, strict=True)]
-        table = table_fcl(sc.table_half_extent)
+        t0 = time.perf_counter()
+        obstacles = target_obstacles(records, poses, sc.table_half_extent)
+        fcl_s += time.perf_counter() - t0
         jobs = []
         for i, rec in enumerate(records):
             store = read_object_grasps(root, rec.object_id)
             pid, pts, nrm = surface_points(store)
             props = Proposals.concat([store_proposals(store, pid), scene_proposals(hand, pts, nrm, poses[i], cfg)])
-            others = [o for j, objs in enumerate(parts) if j != i for o in objs]
+            o = obstacles[i]
             t0 = time.perf_counter()
-            pick, _ = choose_feasible(hand, props, poses[i], make_manager([table, *parts[i], *others]),
-                                      make_manager(others), per_type, rng, sc.table_half_extent)
+            pick, _ = choose_feasible(hand, props, poses[i], o.everything, o.neighbours, per_type, rng,
+                                      sc.table_half_extent)
             fcl_s += time.perf_counter() - t0
             jobs += [(poses[i] @ props.palm[p], int(props.type[p]), i) for p in pick]
         jobs = jobs[: wanted - total]

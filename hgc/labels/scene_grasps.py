@@ -146,13 +146,38 @@ def scene_proposals(hand: Hand, points: np.ndarray, normals: np.ndarray, pose: n
                      source=np.full(len(c), "scene"))
 
 
+@dataclass(frozen=True)
+class TargetObstacles:
+    """What the FCL filter tests one target's placements against (:func:`choose_feasible`).
+
+    everything / neighbours: FCL managers of the table and every object's parts / of the other
+    objects' parts. others: the other objects' FCL parts.
+    """
+
+    everything: object
+    neighbours: object
+    others: list
+
+
+def target_obstacles(records: list, poses: np.ndarray, table_half_extent: float) -> list[TargetObstacles]:
+    """One :class:`TargetObstacles` per object of a settled scene (records in scene order, (m, 4, 4)
+    object -> world poses), the table's top at z = 0."""
+    parts = [fcl_objects(rec, T) for rec, T in zip(records, poses, strict=True)]
+    table = table_fcl(table_half_extent)
+    out = []
+    for i in range(len(records)):
+        others = [o for j, objs in enumerate(parts) if j != i for o in objs]
+        out.append(TargetObstacles(make_manager([table, *parts[i], *others]), make_manager(others), others))
+    return out
+
+
 def choose_feasible(hand: Hand, props: Proposals, pose: np.ndarray, everything, neighbours, per_type: int,
                     rng: np.random.Generator, table_half_extent: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Proposals that pass the FCL filter, up to ``per_type`` per type (store proposals first).
 
     Args:
         pose: (4, 4) object -> world. everything / neighbours: FCL managers of the table and
-            all objects / of the other objects only.
+            all objects / of the other objects only (:class:`TargetObstacles`).
         table_half_extent: m, the table of ``everything`` (top at z = 0, ``TABLE_THICKNESS``
             deep): pre-grasps that reach into it are refused by one vectorised test
             (``HandCollider.below_table``, the same answer as FCL's) before any FCL query;
@@ -203,8 +228,7 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
     rng_robust = make_rng(cfg.run.seed, "robustness", scene_id)
     world = SceneGraspWorld(hand, records, poses, sc.table_half_extent, execution_settings(sc.execution))
     d = mujoco.MjData(world.model)
-    parts = [fcl_objects(rec, T) for rec, T in zip(records, poses, strict=True)]
-    table = table_fcl(sc.table_half_extent)
+    obstacles_of = target_obstacles(records, poses, sc.table_half_extent)
     resting_table = table_fcl(sc.table_half_extent, sink=TABLE_TOLERANCE)
     collider = hand.collider()
     per_type = max(sc.trials_per_object // len(cfg.grasps.types), 1)
@@ -218,10 +242,10 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
         point_ids, points, normals = surface_points(store)
         props = Proposals.concat([store_proposals(store, point_ids),
                                   scene_proposals(hand, points, normals, poses[i], cfg)])
-        others = [o for j, objs in enumerate(parts) if j != i for o in objs]
-        pick, checked = choose_feasible(hand, props, poses[i], make_manager([table, *parts[i], *others]),
-                                        make_manager(others), per_type, rng, sc.table_half_extent)
-        obstacles = make_manager([resting_table, *others])
+        o = obstacles_of[i]
+        pick, checked = choose_feasible(hand, props, poses[i], o.everything, o.neighbours, per_type, rng,
+                                        sc.table_half_extent)
+        obstacles = make_manager([resting_table, *o.others])
         P = len(point_ids)
         lab = _empty_labels(P)
         lab["labelled"][props.row[checked]] = True
