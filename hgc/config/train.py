@@ -43,6 +43,10 @@ class TrainConfig(_Section):
     # What picks the best checkpoint (<out>.pt): "val_loss" (the total validation loss) or
     # "val_success" (the validation SR in MuJoCo; needs val_success_every > 0).
     select: Literal["val_loss", "val_success"] = "val_loss"
+    # Fine-tuning: start from the weights of this HGC-Net checkpoint (a path; "shipped" = the
+    # repo's) with a fresh optimizer and schedule; its model section must match this config's.
+    # "" = from scratch. (--resume continues a killed run instead.)
+    init_from: str = ""
     threads: int = 2  # torch CPU threads
     device: str = "auto"  # auto (CUDA when present), cpu, cuda, cuda:1, ...
 

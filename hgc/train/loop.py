@@ -20,7 +20,7 @@ from tqdm import tqdm
 from hgc.config import Config
 from hgc.grasps.encoding import GraspCodec
 from hgc.io.scene_trials import has_robustness
-from hgc.model.checkpoint import load_checkpoint, save_checkpoint
+from hgc.model.checkpoint import SHIPPED_CHECKPOINT, load_checkpoint, save_checkpoint
 from hgc.model.hgc_net import HGCNet
 from hgc.model.losses import LossWeights, hgc_losses
 from hgc.model.predictor import resolve_device
@@ -88,6 +88,21 @@ def epoch_order(n: int, seed: int, epoch: int, max_views: int, batch_size: int) 
     return order[: steps * batch_size].reshape(steps, batch_size)
 
 
+def init_weights(model: HGCNet, source: str, device) -> None:
+    """Load ``model``'s weights from the HGC-Net checkpoint ``source`` (a path, or "shipped")
+    for fine-tuning (``train.init_from``).
+
+    Raises: ValueError naming ``train.init_from`` when the checkpoint's network does not fit
+        this config's ``model`` section.
+    """
+    ckpt = load_checkpoint(SHIPPED_CHECKPOINT if source == "shipped" else source, device)
+    try:
+        model.load_state_dict(ckpt["model"])
+    except RuntimeError as e:
+        raise ValueError(f"train.init_from={source}: its network does not fit this config's model section "
+                         f"(use the checkpoint's model settings): {str(e).splitlines()[0]}") from None
+
+
 def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: GraspCodec,
           log: Callable[[dict[str, float], int], None] | None = None,
           on_checkpoint: Callable[[Path, str], None] | None = None,
@@ -127,6 +142,8 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
     optimizer = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
     scheduler = torch.optim.lr_scheduler.StepLR(optimizer, step_size=tc.lr_decay_every, gamma=tc.lr_decay)
     start, history, best = 0, [], {"value": -np.inf, "metrics": {}}
+    if tc.init_from and resume is None:
+        init_weights(model, tc.init_from, device)
     if resume is not None:
         ckpt = load_checkpoint(resume, device)
         model.load_state_dict(ckpt["model"])

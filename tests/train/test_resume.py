@@ -45,6 +45,27 @@ def test_resumed_training_equals_uninterrupted(store, tmp_path):
     assert all(torch.allclose(wa[k].float(), wb[k].float(), atol=1e-6) for k in wa)
 
 
+def test_fine_tuning_starts_from_the_given_weights(store, tmp_path):
+    """train.init_from: the first epoch of a fine-tuning begins where the source ended (its train
+    loss is below a fresh start's), and a checkpoint of another network width is refused naming
+    the setting."""
+    hand = load_hand()
+    codec = GraspCodec.from_hand(hand)
+    source = train(load_config(None, [*SMALL, "train.epochs=3"]), store, tmp_path / "src.pt", hand.type_names, codec,
+                   progress=False)
+    fresh = train(load_config(None, [*SMALL, "train.epochs=1"]), store, tmp_path / "fresh.pt", hand.type_names,
+                  codec, progress=False)
+    init = f"train.init_from={last_path_for(tmp_path / 'src.pt')}"
+    tuned = train(load_config(None, [*SMALL, "train.epochs=1", init]), store, tmp_path / "tuned.pt", hand.type_names,
+                  codec, progress=False)
+    assert tuned.history[0]["train/total"] < fresh.history[0]["train/total"]
+    assert tuned.history[0]["train/total"] < source.history[0]["train/total"]
+    wide = [s if not s.startswith("model.width") else "model.width=0.5" for s in SMALL]
+    with pytest.raises(ValueError, match="train.init_from"):
+        train(load_config(None, [*wide, "train.epochs=1", init]), store, tmp_path / "wide.pt", hand.type_names, codec,
+              progress=False)
+
+
 def test_train_cli_without_scenes_fails_in_one_line(tmp_path, repo_root):
     r = subprocess.run([sys.executable, "-m", "flows.train", "--data-dir", str(tmp_path), "--tracking-uri",
                         f"sqlite:///{tmp_path}/mlflow.db"], cwd=repo_root, env=dict(os.environ),
