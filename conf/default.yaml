@@ -92,6 +92,7 @@ train:
   graspable_target: binary # or robustness: positives' target = their robustness (scenes.robustness_trials > 0)
   val_success_every: 0     # > 0: every N epochs (and the last) the validation scenes' grasps run in MuJoCo
   select: val_loss         # or val_success: the best checkpoint by validation SR in MuJoCo
+  init_from: ""             # fine-tune from a checkpoint's weights (a path or "shipped"); "" = from scratch
   threads: 2
   device: auto
 evaluate:
@@ -114,6 +115,10 @@ evaluate:
   evaluator_checkpoint: "" # path or models:/NAME/VERSION; "" = the shipped one (the main job: its own)
   rank_per_object: 48      # candidates per object and source the evaluator scores
   type_bias: [0.0, 0.0, 0.0, 0.0, 0.0]  # per-type log-odds on the evaluator's P(lift) (benchmarks/type_bias.py)
+  refine_samples: 0        # > 0: a local search around the best refine_top grasps per object by P(lift) (hgc/eval/refinement.py)
+  refine_top: 4
+  refine_shift: 0.005      # m, the largest shift of a variant
+  refine_turn_deg: 5.0     # the largest turn of a variant
   rank_fallback: true      # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
   segmentation: simulator  # objects for the per-object choice: simulator (stored) or clusters (from the cloud: plane + DBSCAN)
   table_distance: 0.006    # m above the fitted table plane that is still table (clusters)
@@ -142,3 +147,12 @@ evaluator:                 # the grasp evaluator: P(lift | cloud around a grasp,
   round_scenes: 12
   explore_per_object: 1
   round_validation: true
+  generator_per_object: 16 # hgc generator-trials: HGC-Net's best candidates per object and view, executed
+  generator_views: 1       # in the first N views of each train scene (0 = all)
+  data: offline            # what it learns from: offline (scenes stage) | generator | mix
+  generator_weight: 0.5    # mix: the generator's share of each epoch's draws
+  soft_trials: 0           # re-executions of each generator candidate (pose errors, friction 0.5-1.0)
+  labels: hard             # hard (first outcome) | soft (share of its executions that lifted)
+  hard_negatives: 0        # executions of each lifted candidate turned 30 deg or moved 2 cm back
+  train_fraction: 1.0      # share of the training scenes learnt from (a learning curve)
+  hard_fraction: 1.0       # share of each batch's largest losses kept (GraspGen: 0.75)

@@ -9,8 +9,8 @@
    when it stops (Ctrl-C, SIGTERM), and the profile gets its old value back.
 2. Serves one deployment per flow, named after the config file (``conf/default.yaml`` ->
    ``default``): ``hgc-pipeline/default`` (the main job), ``hgc-objects``, ``hgc-grasps``,
-   ``hgc-scenes``, ``hgc-train``, ``hgc-evaluate``, ``hgc-clearing`` and ``hgc-predict`` (its
-   depth image, intrinsics and camera pose given as ``--param``). Their parameters
+   ``hgc-scenes``, ``hgc-generator-trials``, ``hgc-train``, ``hgc-evaluate``, ``hgc-clearing``
+   and ``hgc-predict`` (its depth image, intrinsics and camera pose given as ``--param``). Their parameters
    are the loaded config (typed: the UI shows a form and ``--param`` values are checked)
    and the absolute data directory and tracking URI. It keeps running, executing the runs
    it is sent, until interrupted (Ctrl-C).
@@ -108,6 +108,7 @@ def deployment_name(config_path: str | None) -> str:
 def build_deployments(args: StageArgs) -> list:
     """One deployment per flow, with the loaded config and absolute paths as parameters."""
     from flows.evaluate import clearing_flow, evaluate_flow
+    from flows.generator_trials import generator_trials_flow
     from flows.grasps import grasps_flow
     from flows.objects import objects_flow
     from flows.pipeline import pipeline_flow
@@ -135,6 +136,8 @@ def build_deployments(args: StageArgs) -> list:
         (scenes_flow.with_options(task_runner=task_runner(cfg)), {**stage, "splits": ["train", "test"]},
          "Cluttered scenes, depth views and labels"),
         (train_flow, {**stage, "tracking_uri": uri}, "Train HGC-Net (MLflow run; <data_dir>/models/hgc-net.pt)"),
+        (generator_trials_flow.with_options(task_runner=task_runner(cfg)), stage,
+         "Execute HGC-Net's own candidates in the training scenes (the evaluator's on-generator data)"),
         (train_evaluator_flow, {**stage, "tracking_uri": uri},
          "Train the grasp evaluator on every in-scene execution (MLflow run; <data_dir>/models/grasp-evaluator.pt)"),
         (evaluate_flow, {**stage, "method": "hgc", "tracking_uri": uri},

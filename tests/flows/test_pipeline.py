@@ -43,8 +43,8 @@ def smoke_job(repo_root, tmp_path_factory, prefect_api):
                                 str(tmp_path), "--tracking-uri", uri], cwd=repo_root, env=dict(os.environ),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
-        stages = ("pipeline", "objects", "grasps", "scenes", "train", "train-evaluator", "evaluate", "clearing",
-                  "predict")
+        stages = ("pipeline", "objects", "grasps", "scenes", "generator-trials", "train", "train-evaluator",
+                  "evaluate", "clearing", "predict")
         _wait_for_deployments([f"hgc-{stage}/smoke" for stage in stages], serving)
         bad = _prefect("deployment", "run", "hgc-train/smoke", "--param", 'cfg={"train": {"epochs": "many"}}')
         assert bad.returncode != 0 and "epochs" in bad.stdout + bad.stderr  # the typed parameters are checked
