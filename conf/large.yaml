@@ -1,6 +1,6 @@
 # A large data run for this machine (2 cores): household objects of real size and weight, aimed
-# at 10x the default's in-scene executions; resumable. What it measured and how far the first
-# run got: docs/scaling.md, "The large run".
+# at 10x the default's in-scene executions; resumable. Made once here: 120,575 executions in
+# 2 h 2 min (docs/scaling.md, "The large run").
 #   hgc objects --config conf/large.yaml --data-dir data/large
 #   hgc grasps  --config conf/large.yaml --data-dir data/large
 #   hgc scenes  --config conf/large.yaml --data-dir data/large
