@@ -113,7 +113,16 @@ def main() -> None:
                            for t, n in enumerate(names)}}
     rows = [("HGC-Net's own score", -rank.astype(float)), ("perfect ranking", lifted.astype(float) - 1e-3 * rank)]
     for ckpt in a.evaluator:
-        rows.insert(1, (f"evaluator {ckpt}", evaluator_scores(ckpt, table, store)))
+        p = evaluator_scores(ckpt, table, store)
+        rows.insert(1, (f"evaluator {ckpt}", p))
+        print(f"calibration of {ckpt} on these candidates (per type: lifted, mean P(lift)):")
+        cal = {}
+        for t, n in enumerate(names):
+            m = types == t
+            if m.any():
+                cal[n] = {"lifted": float(lifted[m].mean()), "mean_p": float(p[m].mean()), "candidates": int(m.sum())}
+                print(f"  {n:<20}{lifted[m].mean():>8.1%}{p[m].mean():>8.1%}")
+        result[f"calibration {ckpt}"] = cal
     print(f"{'top 2 per (view, object) by':<60}{'SR':>8}{'CR':>8}{'attempts':>10}")
     for name, key in rows:
         sr, cr, n = top_rates(key, lifted, pair, pairs_total)
