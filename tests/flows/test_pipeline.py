@@ -251,7 +251,8 @@ def test_grasp_evaluator_cli_rounds_generator_trials_and_ranking(repo_root, smok
         shutil.copytree(root / sub, data / sub)
     generate = [hgc, "generator-trials", "--config", "conf/smoke.yaml", "--data-dir", str(data), "--tracking-uri",
                 uri, "--checkpoint", str(data / "models" / "hgc-net.pt"), "--set", "evaluator.generator_per_object=2",
-                "--set", "evaluate.min_score=0", "--set", "evaluator.soft_trials=2"]
+                "--set", "evaluate.min_score=0", "--set", "evaluator.soft_trials=2",
+                "--set", "evaluate.pregrasp_check=false"]  # the 2-epoch smoke model's grasps rarely pass the checks
     r = subprocess.run(generate, cwd=repo_root, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     assert "2 batches executed now (0 already done)" in r.stdout, r.stdout
