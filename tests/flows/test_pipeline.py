@@ -221,15 +221,45 @@ def _generator_trials_replay(root, table) -> None:
         assert r.outcome == row["outcome"], (row, r.outcome)
 
 
-def test_grasp_evaluator_cli_rounds_generator_trials_and_ranking(repo_root, smoke_job, tmp_path):
+def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
     """The main job trained the grasp evaluator (MLflow run, registered model) and its evaluation
-    ranked by it. `hgc generator-trials` executes HGC-Net's own best candidates per object in the
-    first view of every train scene and stores them (a rerun skips them); `hgc train-evaluator`
-    learns from them mixed with the offline executions, with one round on its own mistakes (the
-    round's selection pools HGC-Net's and the cloud sampler's candidates), adds the executions
-    it ran and keeps a curve by round. Each generator candidate is executed twice more under pose
-    errors and drawn friction, and the evaluator trains on the share that lifted."""
+    ranked by it; `hgc train-evaluator` with one round on its own mistakes (the round's selection
+    pools HGC-Net's and the cloud sampler's candidates) adds the executions it ran and keeps a
+    curve by round."""
     import json
+
+    from mlflow.tracking import MlflowClient
+
+    from hgc.model.evaluator_scorer import load_evaluator
+
+    root, uri = smoke_job
+    client = MlflowClient(tracking_uri=uri)
+    runs = client.search_runs([client.get_experiment_by_name("hgc-evaluator").experiment_id])
+    assert runs and all(r.info.status == "FINISHED" for r in runs)
+    assert "val/auc" in runs[-1].data.metrics and (root / "models" / "grasp-evaluator.pt").is_file()
+    hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
+    out = tmp_path / "ev.pt"
+    r = subprocess.run([hgc, "train-evaluator", "--config", "conf/smoke.yaml", "--data-dir", str(root),
+                        "--tracking-uri", uri, "--out", str(out), "--set", "evaluator.rounds=1",
+                        "--set", "evaluate.candidates=both"], cwd=repo_root, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    _, _, ckpt = load_evaluator(out)
+    first, second = ckpt["rounds"]
+    assert second["executions"] > first["executions"] and second["samples"] > first["samples"]
+    assert 0.0 <= second["val/sim/success_rate"] <= 1.0 and (tmp_path / "ev-round0.pt").is_file()
+    assert "round" in r.stdout and "val SR" in r.stdout
+    # the main job's evaluation ranked by its own evaluator (evaluate.ranker's default)
+    evaluation = json.loads((root / "eval" / "hgc-net.json").read_text())
+    assert evaluation["evaluate"]["ranker"] == "evaluator" and evaluation["made_by"]["evaluator_sha256"]
+
+
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
+def test_generator_trials_cli_then_a_mixed_soft_labelled_evaluator(repo_root, smoke_job, tmp_path):
+    """`hgc generator-trials` executes HGC-Net's own best candidates per object in the first view
+    of every train scene and stores them (a rerun skips them); each is executed twice more under
+    pose errors and drawn friction; `hgc train-evaluator` learns from them mixed with the offline
+    executions, on the share of each candidate's executions that lifted."""
     import shutil
 
     import numpy as np
@@ -242,9 +272,6 @@ def test_grasp_evaluator_cli_rounds_generator_trials_and_ranking(repo_root, smok
 
     root, uri = smoke_job
     client = MlflowClient(tracking_uri=uri)
-    runs = client.search_runs([client.get_experiment_by_name("hgc-evaluator").experiment_id])
-    assert runs and all(r.info.status == "FINISHED" for r in runs)
-    assert "val/auc" in runs[-1].data.metrics and (root / "models" / "grasp-evaluator.pt").is_file()
     hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
     data = tmp_path / "data"  # a copy: the other tests keep the smoke job's data as it was
     for sub in ("objects", "scenes", "models"):
@@ -267,21 +294,13 @@ def test_grasp_evaluator_cli_rounds_generator_trials_and_ranking(repo_root, smok
     assert again.returncode == 0 and "0 batches executed now (2 already done)" in again.stdout, again.stdout
     out = tmp_path / "ev.pt"
     r = subprocess.run([hgc, "train-evaluator", "--config", "conf/smoke.yaml", "--data-dir", str(data),
-                        "--tracking-uri", uri, "--out", str(out), "--set", "evaluator.rounds=1",
-                        "--set", "evaluator.data=mix", "--set", "evaluator.labels=soft",
-                        "--set", "evaluate.candidates=both"], cwd=repo_root,
+                        "--tracking-uri", uri, "--out", str(out),
+                        "--set", "evaluator.data=mix", "--set", "evaluator.labels=soft"], cwd=repo_root,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     _, _, ckpt = load_evaluator(out)
     run = client.get_run(ckpt["mlflow_run_id"])
     assert int(run.data.params["data.train_generator_samples"]) > 0
-    first, second = ckpt["rounds"]
-    assert second["executions"] > first["executions"] and second["samples"] > first["samples"]
-    assert 0.0 <= second["val/sim/success_rate"] <= 1.0 and (tmp_path / "ev-round0.pt").is_file()
-    assert "round" in r.stdout and "val SR" in r.stdout
-    # the main job's evaluation ranked by its own evaluator (evaluate.ranker's default)
-    evaluation = json.loads((root / "eval" / "hgc-net.json").read_text())
-    assert evaluation["evaluate"]["ranker"] == "evaluator" and evaluation["made_by"]["evaluator_sha256"]
 
 
 def check_training_run(uri: str) -> None:

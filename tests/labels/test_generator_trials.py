@@ -4,6 +4,7 @@ from collections import OrderedDict
 
 import mujoco
 import numpy as np
+import pytest
 
 from hgc.geometry import make_pose, quat_to_matrix
 from hgc.hand import GraspType, Hand, load_hand
@@ -25,6 +26,7 @@ def _lifting_labels(labels, n: int):
     return out[:n]
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_soft_lifts_restore_friction_and_slip_without_it(labelled_scene, monkeypatch):
     """The same verified grasps re-executed at the drawn friction (0.5-1.0) lift more often than at
     a friction of 0.05, where a grip can only slip; the model's friction is as built afterwards."""

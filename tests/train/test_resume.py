@@ -45,6 +45,7 @@ def test_resumed_training_equals_uninterrupted(store, tmp_path):
     assert all(torch.allclose(wa[k].float(), wb[k].float(), atol=1e-6) for k in wa)
 
 
+@pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
 def test_fine_tuning_starts_from_the_given_weights(store, tmp_path):
     """train.init_from: the first epoch of a fine-tuning begins where the source ended (its train
     loss is below a fresh start's), and a checkpoint of another network width is refused naming
