@@ -39,6 +39,7 @@ import pyarrow as pa
 from hgc.geometry import matrix_to_quat
 from hgc.grasps.perturbation import perturb_poses
 from hgc.io.scene_trials import GENERATOR_TRIAL_SCHEMA
+from hgc.labels.robustness import perturbed_palms
 from hgc.rng import make_rng
 from hgc.sim.dexgraspbench import set_friction
 from hgc.sim.execution_settings import execution_settings
@@ -97,16 +98,6 @@ def soft_lifts(world, d: mujoco.MjData, palm: np.ndarray, type_index: int, targe
     return lifted
 
 
-def hard_negative_poses(palm: np.ndarray, centre: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
-    """(count, 4, 4) palm -> world poses: a lifted grasp ``palm`` (4, 4) moved by the errors of
-    :data:`HARD_NEGATIVE_ERRORS` in turn, turns about ``centre`` (3,) m (the target's centre)."""
-    out = np.empty((count, 4, 4))
-    for j in range(count):
-        kind, amount = HARD_NEGATIVE_ERRORS[j % len(HARD_NEGATIVE_ERRORS)]
-        out[j] = perturb_poses(palm[None], np.asarray(centre, float)[None], kind, amount, rng)[0]
-    return out
-
-
 def _row(a, scene_id: str, rank: int, palm: np.ndarray, outcome: str, success: bool, lift: float, origin: str,
          soft: tuple[int, int] = (0, 0)) -> dict:
     aim = np.linalg.inv(a.object_pose) @ palm  # palm -> object at rest
@@ -149,8 +140,8 @@ def generator_rows(store, indices, attempts, hand, library, cfg) -> list[dict]:
                                                ec.soft_trials, rng)) if ec.soft_trials else (0, 0)
             rows.append(_row(a, scene_id, k, a.palm_pose, a.outcome, a.success, a.lift, "candidate", soft))
             if a.success and ec.hard_negatives:
-                for pose in hard_negative_poses(a.palm_pose, world.poses[a.object_index][:3, 3], ec.hard_negatives,
-                                                rng):
+                for pose in perturbed_palms(a.palm_pose, world.poses[a.object_index][:3, 3], ec.hard_negatives,
+                                            rng, HARD_NEGATIVE_ERRORS):
                     r = world.execute(d, pose, a.type, a.object_index, a.joints)
                     rows.append(_row(a, scene_id, k, pose, r.outcome, bool(r.success), float(r.lift), "perturbed"))
     return rows

@@ -28,14 +28,16 @@ from hgc.sim.scene_grasp import SceneGraspWorld
 PERTURBATIONS = (("inplane", np.deg2rad(15.0)), ("tilt", np.deg2rad(10.0)))
 
 
-def perturbed_palms(palm: np.ndarray, pivot: np.ndarray, trials: int, rng: np.random.Generator) -> np.ndarray:
+def perturbed_palms(palm: np.ndarray, pivot: np.ndarray, trials: int, rng: np.random.Generator,
+                    errors: tuple = PERTURBATIONS) -> np.ndarray:
     """(trials, 4, 4) palm -> world poses: ``palm`` (4, 4) moved once each about ``pivot`` (3,) m.
 
-    Trial j uses ``PERTURBATIONS[j % len(PERTURBATIONS)]``; ``rng`` draws the signs and directions.
+    Trial j uses ``errors[j % len(errors)]`` ((kind, amount) pairs, default :data:`PERTURBATIONS`);
+    ``rng`` draws the signs and directions.
     """
     out = np.empty((trials, 4, 4))
     for j in range(trials):
-        kind, amount = PERTURBATIONS[j % len(PERTURBATIONS)]
+        kind, amount = errors[j % len(errors)]
         out[j] = perturb_poses(palm[None], np.asarray(pivot, float)[None], kind, amount, rng)[0]
     return out
 
