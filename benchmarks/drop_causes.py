@@ -44,11 +44,10 @@ from hgc.hand import load_hand
 from hgc.io.scenes import stored_views
 from hgc.objects import ObjectLibrary
 from hgc.sim.execution import HOLD_SQUEEZE
-from hgc.sim.scene_grasp import CHUNK
 
 PHYSICS = ("force", "noslip", "impratio", "torsion")
 PICTURE_LIFT_MM = 80.0  # the second picture: the wrist this far up
-PICTURE_STEPS = 130  # lift steps to reach it: 0.25 m over 400 steps
+PICTURE_STEPS = 130  # lift steps to reach it (0.25 m over 400 steps; a little later on the smooth arm's slow start)
 
 
 def apply_physics(model, idx, knobs: dict[str, float]) -> None:
@@ -202,8 +201,8 @@ def drop_picture(world, attempt, out: Path) -> Path:
         return np.concatenate(render_views(world.model, dd, lookat, 0.45, [(45.0, -20.0), (135.0, -20.0)],
                                            width=320, height=320, all_groups=True), axis=1)
 
-    def on_lift(dd, b, steps):
-        if steps == PICTURE_STEPS - PICTURE_STEPS % CHUNK:
+    def on_lift(dd, b, steps):  # steps since the squeeze began: the settle, then the lift
+        if steps == world.arm.settle_steps + PICTURE_STEPS:
             frames.append(view(dd))
     world.execute(d, attempt.palm_pose, attempt.type, attempt.object_index, attempt.joints,
                   on_stall=lambda dd, b: frames.append(view(dd)), on_lift=on_lift)

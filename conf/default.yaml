@@ -62,6 +62,7 @@ scenes:
   max_approach_tilt: 90.0  # side grasps of standing objects included
   robustness_trials: 0     # > 0: each label re-executed under small pose errors; score = share lifted
   execution: fast          # the label executions' settings (hgc/sim/execution_settings.py); reference = every phase in full
+  arm: smooth              # squeeze settled at the force limit, then a minimum-jerk lift (hgc/sim/arm.py); staircase = labels before it
 model:
   grouping: msg            # PointNet++ multi-scale grouping (paper); ssg = the public code's single scale
   width: 1.0
@@ -77,6 +78,7 @@ model:
 train:
   epochs: 20               # ~1 min per epoch on 2 cores at 144 training views
   max_views: 0             # 0 = every training view each epoch
+  views_per_scene: 0       # > 0: only the first N views of each training scene (a learning curve over views)
   val_scenes: 4            # train-split scenes held out (16 views)
   batch_size: 2
   num_points: 20000
@@ -100,7 +102,7 @@ train:
 evaluate:
   per_object: 2            # grasps executed per object and view (paper: top 2)
   scenes: 5                # test scenes the main job (and flows.evaluate without --scenes) uses; 0 = all
-  mode: approach           # placed: the paper's looser mode (no approach); dexgraspbench: its triple and force test
+  mode: approach           # approach_staircase: the execution before the smooth arm; placed: the paper's looser mode (no approach); paper_sim: placed in the paper's simulator (calibration); dexgraspbench: its triple and force test
   friction: null           # sliding friction of hand and objects (null: as built, 1.0, or the protocol's)
   pregrasp_check: true     # drop HGC-Net grasps whose open hand at the pre-grasp pose holds cloud points
   pregrasp_clearance: 0.002
@@ -118,6 +120,7 @@ evaluate:
   rank_per_object: 48      # candidates per object and source the evaluator scores
   type_bias: [0.0, 0.0, 0.0, 0.0, 0.0]  # per-type log-odds on the evaluator's P(lift) (benchmarks/type_bias.py)
   refine_samples: 0        # > 0: a local search around the best refine_top grasps per object by P(lift) (hgc/selection/refinement.py)
+  refine_inplane: 0        # > 1: the best refine_top grasps per object also tried at this many in-plane angles (12 = every 30 deg)
   refine_top: 4
   refine_shift: 0.005      # m, the largest shift of a variant
   refine_turn_deg: 5.0     # the largest turn of a variant

@@ -27,3 +27,4 @@ scenes:
   num_views: 2              # the executions teach; 2 views per scene label them
   trials_per_object: 120    # in-scene executions per object, at most (the FCL filter grants fewer in a pile)
   execution: fast
+  arm: smooth

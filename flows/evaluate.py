@@ -2,7 +2,7 @@
 
     python -m flows.evaluate [--config ...] [--checkpoint PATH|models:/NAME/VERSION]
         [--method hgc|graspit|oracle|random] [--scenes N] [--seed S] [--objects-dir DIR]
-        [--mode approach|placed|dexgraspbench[,...]] [--friction MU[,...]] [--clearing]
+        [--mode approach|approach_staircase|placed|paper_sim|dexgraspbench[,...]] [--friction MU[,...]] [--clearing]
         [--out results.json]
 
 The scenes (``hgc.eval.scene_choice``): the stored test split, or new scenes of the library's
@@ -241,8 +241,10 @@ def build_parser():
                    help="build new test scenes from this seed (default: the stored test split)")
     p.add_argument("--objects-dir", default=None, help="a folder of user meshes (.obj/.stl/.ply) to build scenes of")
     p.add_argument("--mode", default=None,
-                   help="protocol(s), comma-separated: approach (default, ours), placed (the paper's looser "
-                        "mode), dexgraspbench (its triple and force test) (evaluate.mode)")
+                   help="protocol(s), comma-separated: approach (default, ours), approach_staircase (the "
+                        "execution before the smooth arm), placed (the paper's looser mode), paper_sim (placed in "
+                        "the paper's simulator settings: calibration), dexgraspbench (its triple and force test) "
+                        "(evaluate.mode)")
     p.add_argument("--friction", default=None,
                    help="sliding friction of hand and objects, comma-separated for a sweep, e.g. 0.3,0.5,0.7,1.0 "
                         "(evaluate.friction; default: as built, 1.0, or the protocol's)")

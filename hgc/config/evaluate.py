@@ -22,10 +22,13 @@ class EvaluateConfig(_Section):
     # the benchmark
     per_object: int = Field(2, ge=1, description="grasps executed per object and view, best first (paper: top 2)")
     scenes: int = Field(5, ge=0, description="test scenes evaluated without --scenes (0 = every stored one)")
-    mode: Literal["approach", "placed", "dexgraspbench"] = Field(
-        "approach", description="the protocol: approach (ours: guarded approach, close, lift), placed (the paper's "
-        "looser mode: no approach, closed toward the final preset + 0.2 rad), dexgraspbench (its pre-grasp / grasp / "
-        "squeeze triple, 0.1 kg objects, friction 0.6, forces from 6 directions)")
+    mode: Literal["approach", "approach_staircase", "placed", "paper_sim", "dexgraspbench"] = Field(
+        "approach", description="the protocol (hgc.eval.physics): approach (ours: guarded approach, close, the squeeze "
+        "settled at the force limit, a minimum-jerk lift), approach_staircase (the same with the execution before the "
+        "smooth arm: 0.15 rad squeeze with the lift, the wrist stepped every 20 ms), placed (the paper's looser mode: "
+        "no approach, closed toward the final preset + 0.2 rad), paper_sim (placed with the paper's public simulator's "
+        "finger servos and viscosity, any object lifted counts: calibration only), dexgraspbench (its pre-grasp / "
+        "grasp / squeeze triple, 0.1 kg objects, friction 0.6, forces from 6 directions)")
     friction: float | None = Field(
         None, gt=0, description="sliding friction of the hand's and the objects' geoms (the hand's decides every hand "
         "contact); null: as built (1.0), or the protocol's (dexgraspbench: 0.6)")
@@ -79,6 +82,9 @@ class EvaluateConfig(_Section):
         "(fitted on held-out train scenes by benchmarks/type_bias.py); 0 = as trained")
     refine_samples: int = Field(0, ge=0, le=256, description="with ranker evaluator: variants tried around each of "
                                 "the best refine_top grasps per object, the best by P(lift) kept; 0 = off")
+    refine_inplane: int = Field(0, ge=0, le=36, description="with ranker evaluator: each of the best refine_top "
+                                "grasps per object is also tried at this many evenly spaced in-plane angles about "
+                                "its approach axis (12 = every 30 deg), the best by P(lift) kept; 0 or 1 = off")
     refine_top: int = Field(4, ge=1, description="grasps per object refined")
     refine_shift: float = Field(0.005, ge=0.0, le=0.03, description="m, largest shift of a refinement variant")
     refine_turn_deg: float = Field(5.0, ge=0.0, le=30.0, description="deg, largest turn of a refinement variant "

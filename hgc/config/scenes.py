@@ -61,6 +61,11 @@ class ScenesConfig(_Section):
     # close at a looser stall and the lift once its outcome is decided; reference runs every
     # phase to its end (benchmarks/scene_executions.py measures both on the same executions).
     execution: Literal["fast", "reference"] = "fast"
+    # How the hand squeezes and the arm lifts in each label execution (hgc.sim.arm): smooth (the
+    # squeeze settled at the force limit, then a minimum-jerk rise: what a real arm runs) or
+    # staircase (0.15 rad past the stall, the wrist target stepped every 20 ms: labels before it).
+    # The evaluation's approach mode runs smooth, approach_staircase the other.
+    arm: Literal["smooth", "staircase"] = "smooth"
 
     def num_scenes(self, split: str) -> int:
         """Scenes of ``split`` ("train" or "test")."""

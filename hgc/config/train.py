@@ -14,6 +14,9 @@ class TrainConfig(_Section):
 
     epochs: int = 20
     max_views: int = 0  # cap on training views per epoch (0 = all)
+    # the first N views of each training scene are trained on (0 = all): distinct views at the
+    # same training cost, with max_views fixed (validation keeps every view of its scenes)
+    views_per_scene: int = 0
     val_scenes: int = 4  # train-split scenes held out for validation (their views are never trained on)
     batch_size: int = 2  # views per step (global: split over torch.distributed processes)
     num_points: int = 20000  # points sampled from each view (paper: 20,000)
@@ -54,6 +57,7 @@ class TrainConfig(_Section):
     def _check(self) -> Self:
         _require(self.epochs >= 1, "train.epochs", "must be >= 1")
         _require(self.max_views >= 0, "train.max_views", "must be >= 0 (0 = all views)")
+        _require(self.views_per_scene >= 0, "train.views_per_scene", "must be >= 0 (0 = every view of a scene)")
         _require(self.val_scenes >= 0, "train.val_scenes", "must be >= 0")
         _require(self.batch_size >= 1, "train.batch_size", "must be >= 1")
         _require(self.num_points >= 64, "train.num_points", "must be >= 64")

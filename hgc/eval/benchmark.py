@@ -41,6 +41,7 @@ BENCHMARKS_DIR = "benchmarks"
 SPLIT = "test"  # the split the scenes are stored as (the objects are novel: never trained on)
 TEST_SPLIT_SOURCE = "test-split"  # <source> of scenes made of the library's test split
 LABELLED_DIR = "labelled"  # <benchmark>/labelled: the same views with labels (for the oracle)
+DEFAULT_ARM = "smooth"  # labels of another scenes.arm go to <benchmark>/labelled-<arm>
 # scenes.* settings that shape a benchmark's scenes (drop, cameras, depth images, clouds) and
 # so key its folder. The others only label scenes or count and batch them: NOT_SHAPING.
 # tests/eval/test_benchmark.py checks that every scenes setting is in exactly one of the two.
@@ -53,7 +54,7 @@ SHAPING_SETTINGS = ("layout", "table_half_extent", "pile_extent", "spread_extent
 KEYED_IF_CHANGED = {"sensor": "gaussian", "depth_filter": "none"}
 NOT_SHAPING = ("train_scenes", "test_scenes", "scenes_per_batch", "objects_per_scene",  # in the name itself
                "label_radius", "table_negative_rate", "trials_per_object", "max_approach_tilt", "robustness_trials",
-               "execution")
+               "execution", "arm")
 KEY_LENGTH = 8  # hex digits of the settings hash in the folder name
 
 
@@ -195,9 +196,10 @@ def build_eval_scenes(cfg: Config, data_dir: str | Path, seed: int, num_scenes: 
     return str(root), SPLIT
 
 
-def labelled_root(root: str | Path) -> Path:
-    """Where :func:`label_benchmark` stores the labelled copy of the benchmark at ``root``."""
-    return Path(root) / LABELLED_DIR
+def labelled_root(root: str | Path, arm: str = DEFAULT_ARM) -> Path:
+    """Where :func:`label_benchmark` stores the labelled copy of the benchmark at ``root``, its
+    labels executed by the arm motion ``arm`` (``scenes.arm``)."""
+    return Path(root) / (LABELLED_DIR if arm == DEFAULT_ARM else f"{LABELLED_DIR}-{arm}")
 
 
 def label_benchmark(cfg: Config, root: str | Path, library_dir: str | Path, log: Callable[[str], None] = print) -> str:
@@ -219,7 +221,7 @@ def label_benchmark(cfg: Config, root: str | Path, library_dir: str | Path, log:
     from hgc.hand import load_hand
     from hgc.labels import broadcast_labels, label_scene
 
-    out = labelled_root(root)
+    out = labelled_root(root, cfg.scenes.arm)
     if out.exists():
         remove_partial_writes(out, SPLIT)  # a crashed run's temporary writes (live writers' are left alone)
     store = SceneStore(root, SPLIT)

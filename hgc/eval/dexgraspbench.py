@@ -33,7 +33,7 @@ Here, in a scene of our benchmark (table and neighbours present, real gravity):
    pose in all six, else ``slipped``. Success = all of it (outcome ``lifted``).
 
 The protocol's mass and friction are set on the scene's objects and the hand by
-:func:`protocol_physics` (the evaluation does it when it builds a scene's world).
+``hgc.eval.physics.protocol_physics`` (the evaluation does it when it builds a scene's world).
 """
 
 from __future__ import annotations
@@ -46,7 +46,6 @@ import numpy as np
 from hgc.geometry import rotation_angle
 from hgc.sim.execution import APPROACH_DISTANCE, body_pose, pregrasp_pose, squeeze_joints
 from hgc.sim.hand_state import unstable
-from hgc.sim.materials import set_friction, set_mass
 
 MAX_PENETRATION = 0.01  # m, hand into anything at the pre-grasp (DexGraspBench max_pene)
 STAGE_WAYPOINTS = 10  # interpolation waypoints per stage (DexGraspBench step_outer)
@@ -61,24 +60,6 @@ MAX_TURN = np.deg2rad(15.0)  # rad (DexGraspBench angle_thre)
 MASS = 0.1  # kg, every object's mass under this protocol (DexGraspBench eval config)
 FRICTION = (0.6, 0.02)  # sliding, torsional (DexGraspBench miu_coef)
 DIRECTIONS = np.array([[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]], dtype=float)
-
-
-def protocol_physics(world, mode: str, friction: float | None = None) -> None:
-    """Set a scene world's (``SceneGraspWorld``) object masses and contact friction for a protocol.
-
-    ``dexgraspbench``: every object :data:`MASS`, hand and object geoms :data:`FRICTION`;
-    other modes keep the built values. ``friction`` (``evaluate.friction``), if given,
-    then sets the sliding friction of the hand's and the objects' geoms.
-    """
-    m = world.model
-    hand_geoms = np.flatnonzero(world.idx.hand_body[m.geom_bodyid])
-    object_geoms = np.flatnonzero(np.isin(m.geom_bodyid, world.object_bodies))
-    geoms = np.concatenate([hand_geoms, object_geoms])
-    if mode == "dexgraspbench":
-        set_mass(m, world.object_bodies, MASS)
-        set_friction(m, geoms, *FRICTION)
-    if friction is not None:
-        set_friction(m, geoms, friction)
 
 
 def _drive(m: mujoco.MjModel, d: mujoco.MjData, idx, pos0: np.ndarray, pos1: np.ndarray,

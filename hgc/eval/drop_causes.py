@@ -121,3 +121,37 @@ class LiftTrace:
         self.slip_mm = max(self.slip_mm, 1000.0 * float(np.linalg.norm(rel[:3, 3] - self._start[:3, 3])))
         self.turn_deg = max(self.turn_deg, float(np.degrees(rotation_angle(turn))))
 
+
+
+@dataclass
+class GripTrace:
+    """The palm and the grip through the squeeze and lift, one row per physics step (pass
+    :meth:`record` as ``SceneGraspWorld.execute``'s ``on_lift``).
+
+    palm_z / target_z: m world heights; force: N, the magnitude of the hand's net contact force
+    on the target (every hand contact summed as vectors); grip: N, the sum of those contacts'
+    force magnitudes (what the fingers press with, whatever the direction).
+    """
+
+    model: mujoco.MjModel
+    idx: HandIndex
+    palm_z: list[float] = field(default_factory=list)
+    target_z: list[float] = field(default_factory=list)
+    force: list[float] = field(default_factory=list)
+    grip: list[float] = field(default_factory=list)
+
+    def record(self, d: mujoco.MjData, body: int, steps: int) -> None:
+        other, f = contact_forces_on(self.model, d, body)
+        mine = f[self.idx.hand_body[other]]
+        self.palm_z.append(float(d.xpos[self.idx.palm_body, 2]))
+        self.target_z.append(float(d.xpos[body, 2]))
+        self.force.append(float(np.linalg.norm(mine.sum(axis=0))) if len(mine) else 0.0)
+        self.grip.append(float(np.linalg.norm(mine, axis=1).sum()) if len(mine) else 0.0)
+
+    def palm_acceleration(self, dt: float) -> np.ndarray:
+        """(T,) m/s^2 the palm's vertical acceleration, central differences of its height (0 at the ends)."""
+        z = np.asarray(self.palm_z)
+        a = np.zeros_like(z)
+        if len(z) > 2:
+            a[1:-1] = (z[2:] - 2 * z[1:-1] + z[:-2]) / dt**2
+        return a

@@ -15,13 +15,19 @@ squeeze, lift 20 cm). Success: the object rose over 20 cm and stays in the hand.
   proposed (cm^3 of target voxels inside the hand), and at the stall the deepest hand-object
   MuJoCo contact (mm) and the force-closure epsilon of the hand-target contacts.
 
-Three modes (protocols), the same grasps judged by each:
+Five modes (protocols), the same grasps judged by each (their arm motion and physics:
+``hgc.eval.physics``):
 
-- ``approach``: the above, our protocol;
+- ``approach``: the above, our protocol; the squeeze settles at the servos' force limit
+  before a minimum-jerk lift, as a real arm and hand run it (``hgc.sim.arm``, smooth);
+- ``approach_staircase``: the same with the execution of every result before the smooth arm
+  (0.15 rad past the stall, starting with the lift; the wrist stepped every 20 ms);
 - ``placed``: the paper's looser one, so that numbers compare with its Table I: the open
   hand (initial preset) is placed at the proposed pose, no pre-grasp and no approach, closes
   toward the type's final preset (the proposed joints are not used) and is driven to the
   final preset + 0.2 rad, then lifts;
+- ``paper_sim``: ``placed`` with the paper's public simulator's finger servos (250 x stiffer,
+  5 x stronger) and viscosity, any object lifted counting: a calibration point only;
 - ``dexgraspbench``: DexGraspBench's triple (pre-grasp / grasp / squeeze, driven through
   without a guarded stop), mass 0.1 kg and friction 0.6, lift 10 cm, then external forces
   from six directions (``hgc.eval.dexgraspbench``).
@@ -42,7 +48,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from hgc.eval.dexgraspbench import dexgraspbench_execute, protocol_physics
+from hgc.eval.dexgraspbench import dexgraspbench_execute
+from hgc.eval.physics import MODES, PLACED_MODES, check_mode, protocol_physics
 from hgc.eval.grasp_metrics import interpenetration_cm3, stall_figures
 from hgc.eval.intervals import wilson_interval
 from hgc.geometry.segmentation import segmentation_agreement
@@ -50,9 +57,7 @@ from hgc.hand import Hand
 from hgc.objects import ObjectLibrary
 from hgc.selection.top_k import PER_OBJECT, pick_per_object
 from hgc.sim.execution_settings import REFERENCE, ExecutionSettings
-from hgc.sim.scene_grasp import SceneGraspWorld
-
-MODES = ("approach", "placed", "dexgraspbench")
+from hgc.sim.scene_grasp import LIFT_SUCCESS, SceneGraspWorld
 
 
 @dataclass(frozen=True)
@@ -141,8 +146,7 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
     Returns: a :class:`ViewsResult` (``segmentation``: summed ``segmentation_agreement`` counts,
         with ``segment``).
     """
-    if mode not in MODES:
-        raise ValueError(f"evaluation mode {mode!r}: use one of {', '.join(MODES)} (evaluate.mode)")
+    check_mode(mode)
     attempts: list[Attempt] = []
     propose_s, pairs, scenes, agreement = [], 0, set(), Counter()
     world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)
@@ -199,9 +203,12 @@ def execute(world: SceneGraspWorld, d: mujoco.MjData, mode: str, palm_pose: np.n
     """One grasp judged by the protocol ``mode`` in a scene world; its ``LiftResult``."""
     if mode == "dexgraspbench":
         return dexgraspbench_execute(world, d, palm_pose, type_index, target, joints, on_stall)
-    if mode == "placed":  # the paper's: the proposed joints are not used
-        return world.execute(d, palm_pose, type_index, target, None, approach=False, paper_squeeze=True,
-                             on_stall=on_stall, on_lift=on_lift)
+    if mode in PLACED_MODES:  # the paper's: the proposed joints are not used
+        r = world.execute(d, palm_pose, type_index, target, None, approach=False, paper_squeeze=True,
+                          on_stall=on_stall, on_lift=on_lift)
+        if mode == "paper_sim" and not r.success and r.highest > LIFT_SUCCESS:  # its code counts any object
+            r = dataclasses.replace(r, success=True, outcome="lifted_other")
+        return r
     return world.execute(d, palm_pose, type_index, target, joints, on_stall=on_stall, on_lift=on_lift)
 
 

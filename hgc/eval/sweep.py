@@ -4,7 +4,7 @@ once, in the first protocol, and every later one executes the same ones."""
 from __future__ import annotations
 
 from hgc.config import Config
-from hgc.eval.protocol import MODES
+from hgc.eval.physics import MODES
 
 Protocol = tuple[str, float | None]  # (evaluate.mode, evaluate.friction)
 

@@ -21,11 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from hgc.eval.dexgraspbench import FRICTION as DEXGRASPBENCH_FRICTION
+from hgc.eval.physics import MODES
 
 # The friction each protocol is defined at: ours and the paper's as built (hand and objects
 # 1.0), DexGraspBench's 0.6 (hgc.eval.dexgraspbench.FRICTION). None = as built.
-OWN_FRICTION = {"approach": (None, 1.0), "placed": (None, 1.0), "dexgraspbench": (None, DEXGRASPBENCH_FRICTION[0])}
-MODES = ("approach", "placed", "dexgraspbench")
+OWN_FRICTION = {"approach": (None, 1.0), "approach_staircase": (None, 1.0), "placed": (None, 1.0),
+                "paper_sim": (None, 1.0), "dexgraspbench": (None, DEXGRASPBENCH_FRICTION[0])}
 
 
 def summaries(paths) -> list[dict]:

@@ -54,12 +54,32 @@ def perturb_poses(poses: np.ndarray, pivots: np.ndarray, kind: str, amount: floa
         direction = _across(R, rng) if kind == "sideways" else R[:, :, 2]
         return make_pose(R, t + amount * direction)
     if kind == "inplane":
-        axis, angle = R[:, :, 2], amount * rng.choice([-1.0, 1.0], k)
-    else:
-        axis, angle = _across(R, rng), np.full(k, float(amount))
-    turn = axis_angle_to_matrix(axis, angle)  # (K, 3, 3), world frame, about the pivot
+        return turned_about(poses, pivots, R[:, :, 2], amount * rng.choice([-1.0, 1.0], k))
+    return turned_about(poses, pivots, _across(R, rng), np.full(k, float(amount)))
+
+
+def turned_about(poses: np.ndarray, pivots: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) palm -> world poses turned by ``angles`` (K,) rad about ``axes`` (K, 3) unit, world
+    frame, through ``pivots`` (K, 3) m. ``poses``: (K, 4, 4) palm -> world."""
+    poses = np.asarray(poses, dtype=float)
+    R, t = poses[:, :3, :3], poses[:, :3, 3]
+    turn = axis_angle_to_matrix(axes, angles)  # (K, 3, 3), world frame, about the pivot
     p = np.asarray(pivots, dtype=float)
     return make_pose(turn @ R, p + np.einsum("kij,kj->ki", turn, t - p))
+
+
+def inplane_turns(grasps: GraspSet, points: np.ndarray, count: int) -> GraspSet:
+    """Every grasp turned about its approach axis through its cloud point to ``count`` evenly spaced
+    in-plane angles (itself excluded): (K * (count - 1)) rows, grasp k's at k * (count - 1) + j,
+    turned by 2 pi (j + 1) / count. Args: points: (N, 3) float m, the cloud ``point_indices`` index."""
+    n = count - 1
+    if len(grasps) == 0 or n < 1:
+        return GraspSet.empty()
+    rows = grasps.select(np.repeat(np.arange(len(grasps)), n))
+    poses = rows.palm_poses()
+    angles = np.tile(2.0 * np.pi * np.arange(1, n + 1) / count, len(grasps))
+    turned = turned_about(poses, np.asarray(points, float)[rows.point_indices], poses[:, :3, 2], angles)
+    return dataclasses.replace(rows, positions=turned[:, :3, 3], quaternions=matrix_to_quat(turned[:, :3, :3]))
 
 
 def perturb_grasps(grasps: GraspSet, points: np.ndarray, kind: str, amount: float,

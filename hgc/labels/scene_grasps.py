@@ -54,6 +54,7 @@ from hgc.records import RowRecords
 from hgc.rng import make_rng
 from hgc.sim.drop import TABLE_THICKNESS
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
+from hgc.sim.arm import arm_motion
 from hgc.sim.execution_settings import execution_settings
 from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
 
@@ -226,7 +227,8 @@ def label_scene(root, hand: Hand, records: list, poses: np.ndarray, cfg: Config,
     """
     sc = cfg.scenes
     rng_robust = make_rng(cfg.run.seed, "robustness", scene_id)
-    world = SceneGraspWorld(hand, records, poses, sc.table_half_extent, execution_settings(sc.execution))
+    world = SceneGraspWorld(hand, records, poses, sc.table_half_extent, execution_settings(sc.execution),
+                            arm_motion(sc.arm))
     d = mujoco.MjData(world.model)
     obstacles_of = target_obstacles(records, poses, sc.table_half_extent)
     resting_table = table_fcl(sc.table_half_extent, sink=TABLE_TOLERANCE)

@@ -119,7 +119,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
             if refine is not None:
                 grasps = refine_by_evaluator(scorer, grasps, view.points.astype(float), view.object_index, refine.top,
                                              refine.samples, refine.shift, refine.turn,
-                                             make_rng(0, "refine", view.view_id))
+                                             make_rng(0, "refine", view.view_id), refine.inplane)
         elif len(sources) == 1:
             grasps = sources[0]
         else:

@@ -6,12 +6,13 @@ hand share one model. One execution, from the settled state:
 1. pre-grasp, guarded approach along the approach axis and close until the fingers stall
    (``hgc.sim.execution``: the execution every stage shares); touching a neighbour or
    pressing into the table on the way is a ``collision``;
-2. squeeze ``HOLD_SQUEEZE`` further along the closing direction, then lift the wrist by
-   ``LIFT_HEIGHT`` over ``LIFT_STEPS`` and hold ``HOLD_STEPS``;
+2. squeeze and lift the wrist by ``LIFT_HEIGHT`` as the world's arm motion says
+   (``hgc.sim.arm``: ``smooth``, the squeeze settled and then a minimum-jerk rise, or
+   ``staircase``, the execution before it), then hold ``HOLD_STEPS``;
 3. success if the target object rose more than ``LIFT_SUCCESS`` (paper: 0.2 m) and still
    touches the hand (the thumb, for the types of ``hgc.sim.execution.THUMB_TYPES``).
 
-At most about 1000 steps per execution, as in the paper's evaluation.
+About 1000-1100 steps per execution, as in the paper's evaluation (1000).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.hand.mjcf import TIMESTEP
+from hgc.sim.arm import LIFT_HEIGHT, LIFT_STEPS, SMOOTH, ArmMotion
 from hgc.sim.drop import scene_mjcf
 from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
 from hgc.sim.execution_settings import (
@@ -37,8 +39,6 @@ from hgc.sim.execution_settings import (
 )
 from hgc.sim.hand_state import unstable
 
-LIFT_HEIGHT = 0.25  # m the wrist rises
-LIFT_STEPS = 400  # 0.8 s: ~0.3 m/s, gentle enough for a friction grip
 HOLD_STEPS = 100  # 0.2 s in the air after the lift
 LIFT_SUCCESS = 0.2  # m the object must rise (paper: 0.2 m)
 PAPER_SQUEEZE = 0.2  # rad past the type's final preset the paper's evaluation drives the fingers to
@@ -70,6 +70,7 @@ class LiftResult:
     turn: float = 0.0
     palm_world: np.ndarray | None = None  # (4, 4) palm -> world at the stall
     directions: int | None = None  # dexgraspbench: external-force directions held (hgc.eval.dexgraspbench)
+    highest: float = 0.0  # m the highest-rising scene object rose, the target or another (paper_sim counts any)
 
 
 class SceneGraspWorld:
@@ -79,11 +80,15 @@ class SceneGraspWorld:
         records, poses: scene objects and their (m, 4, 4) object -> world poses at rest.
         settings: how cheaply each execution is simulated (``hgc.sim.execution_settings``):
             the label stage's ``scenes.execution``; the evaluation keeps the reference.
+        arm: how the hand squeezes and the arm lifts after the stall (``hgc.sim.arm``: the
+            labels' ``scenes.arm``; the evaluation's follows its mode). ``self.arm`` may be
+            set between executions.
     """
 
     def __init__(self, hand: Hand, records: list, poses: np.ndarray, table_half_extent: float,
-                 settings: ExecutionSettings = REFERENCE) -> None:
+                 settings: ExecutionSettings = REFERENCE, arm: ArmMotion = SMOOTH) -> None:
         self.hand = hand
+        self.arm = arm
         self.records, self.poses, self.table_half_extent = list(records), np.asarray(poses), table_half_extent
         xml = scene_mjcf(records, poses, table_half_extent, hand=hand.mjcf_parts(pos=HAND_PARK))
         self.model = mujoco.MjModel.from_xml_string(xml)
@@ -128,14 +133,15 @@ class SceneGraspWorld:
                 (``GraspExecutor.approach_and_close``).
             paper_squeeze: after the stall the servo targets go to the type's final preset
                 plus ``PAPER_SQUEEZE`` along its closing direction (the paper's evaluation),
-                instead of ``HOLD_SQUEEZE`` past the stall.
+                instead of the arm motion's squeeze past the stall.
             on_stall: called as ``on_stall(d, body)`` with the state at the stall (fingers
                 closed on the target, before the squeeze and lift), to measure the grasp.
-            on_lift: called as ``on_lift(d, body, steps)`` after every ``CHUNK`` steps of the
-                squeeze, lift and hold (``steps`` since the lift began), to trace it.
+            on_lift: called as ``on_lift(d, body, steps)`` after every physics step of the
+                squeeze, lift and hold (``steps`` since the squeeze began), to trace it.
         ``self.executor.on_step``, when set, sees every phase (``GraspExecutor``): the
-        approach and close, then ``"lift"`` (the squeeze and the lift, which start together)
-        and ``"hold"`` every ``CHUNK`` steps.
+        approach and close, then ``"squeeze"`` (the wrist still while the grip settles; none
+        for the staircase, whose squeeze starts with the lift), ``"lift"`` and ``"hold"``
+        every ``CHUNK`` steps.
         """
         m, hand, idx = self.model, self.hand, self.idx
         gt = hand.grasp_type(type_index)
@@ -153,31 +159,38 @@ class SceneGraspWorld:
         if paper_squeeze:
             d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, gt.final, idx.ctrl_lo, idx.ctrl_hi, PAPER_SQUEEZE)
         else:
-            d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi)
+            d.ctrl[idx.ctrl_index] = squeeze_targets(hand, gt, stall.joints, idx.ctrl_lo, idx.ctrl_hi, self.arm.squeeze)
+        arm = self.arm
         t = d.mocap_pos[0].copy()
         lost, on_step = 0, self.executor.on_step
         verdict = LiftVerdict(z0) if self.executor.settings.decide_lift else None
         lift = None
-        for k in range(0, LIFT_STEPS + HOLD_STEPS, CHUNK):
-            frac = min(1.0, (k + CHUNK) / LIFT_STEPS)
-            d.mocap_pos[0] = t + np.array([0.0, 0.0, LIFT_HEIGHT * frac])
-            mujoco.mj_step(m, d, nstep=CHUNK)
-            steps += CHUNK
+        total = arm.settle_steps + arm.lift_steps + HOLD_STEPS
+        for k in range(1, total + 1):  # k: the step since the squeeze began
+            rise = arm.rise(k)
+            d.mocap_pos[0] = t + np.array([0.0, 0.0, rise])
+            mujoco.mj_step(m, d)
+            steps += 1
             if on_lift is not None:
-                on_lift(d, int(body), k + CHUNK)
+                on_lift(d, int(body), k)
+            if k % CHUNK:
+                continue
+            phase = "squeeze" if k <= arm.settle_steps else "lift" if k <= arm.settle_steps + arm.lift_steps else "hold"
             if on_step is not None:  # the executor's tracing hook (GraspExecutor.on_step)
-                on_step(d, "lift" if k + CHUNK <= LIFT_STEPS else "hold")
+                on_step(d, phase)
             lost = 0 if idx.contacts_with(m, d, body) else lost + 1
             if lost >= LOST_CHUNKS or unstable(d):
                 break
-            if verdict is not None:
-                lift = verdict.update(float(d.xpos[body, 2]), LIFT_HEIGHT * frac)
+            if verdict is not None and phase != "squeeze":
+                lift = verdict.update(float(d.xpos[body, 2]), rise)
                 if lift is not None:
                     break
+        highest = float(np.max(d.xpos[self.object_bodies, 2] - self._start.xpos[self.object_bodies, 2]))
         if unstable(d):
             return LiftResult(False, "unstable", 0.0, steps=steps, contacts=stall.contacts, **result)
         if lift is None:
             lift = float(d.xpos[body, 2]) - z0
+        result["highest"] = max(highest, lift)
         ok = lift > LIFT_SUCCESS and idx.contacts_with(m, d, body) > 0
         if ok and type_index in THUMB_TYPES and not idx.thumb_touches(m, d, body):
             return LiftResult(False, "no_thumb", lift, steps=steps, contacts=stall.contacts, **result)

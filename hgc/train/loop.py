@@ -77,6 +77,15 @@ def first_scene_views(store, indices: list[int], fraction: float) -> list[int]:
     return [i for i in indices if ids[i] in keep]
 
 
+def first_views(store, indices: list[int], per_scene: int) -> list[int]:
+    """The views among ``indices`` whose index within their scene is below ``per_scene`` (0: all):
+    fewer distinct views of the same scenes (a learning curve over views, ``train.views_per_scene``)."""
+    if not per_scene:
+        return list(indices)
+    within = store.metadata()["view_index"].to_pylist()
+    return [i for i in indices if within[i] < per_scene]
+
+
 def epoch_order(n: int, seed: int, epoch: int, max_views: int, batch_size: int) -> np.ndarray:
     """(steps, batch_size) view indices of one epoch: a seeded permutation, capped, whole batches only."""
     order = np.random.default_rng((seed, epoch, 7)).permutation(n)
@@ -126,6 +135,7 @@ def train(cfg: Config, store, out: str | Path, type_names: list[str], codec: Gra
         raise ValueError(f"train.batch_size={tc.batch_size} must be a multiple of the {world.size} processes")
     out = Path(out)
     train_idx, val_idx = split_views(store, tc.val_scenes)
+    train_idx = first_views(store, train_idx, tc.views_per_scene)
     executed = ExecutedPoints(store.root, "train", cfg.scenes.label_radius) if tc.negatives == "executed" else None
     soft = tc.graspable_target == "robustness"
     if soft and not has_robustness(store.root, "train"):

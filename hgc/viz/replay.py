@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from hgc.eval.dexgraspbench import protocol_physics
+from hgc.eval.physics import protocol_physics
 from hgc.eval.protocol import Attempt, execute
 from hgc.geometry import make_pose, quat_to_matrix
 from hgc.hand import Hand
@@ -85,7 +85,7 @@ class Replay:
 def build_world(hand: Hand, records: list, poses: np.ndarray, table_half_extent: float, mode: str,
                 friction: float | None) -> SceneGraspWorld:
     """The scene world the evaluation executes in: objects ``records`` at ``poses`` (m, 4, 4, object
-    -> world), the protocol's masses and friction (``protocol_physics``)."""
+    -> world), the protocol's arm motion, masses and friction (``protocol_physics``)."""
     world = SceneGraspWorld(hand, records, np.asarray(poses), table_half_extent)
     protocol_physics(world, mode, friction)
     return world

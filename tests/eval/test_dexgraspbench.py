@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from hgc.eval import dexgraspbench as dx
+from hgc.eval.physics import protocol_physics
 from hgc.eval.protocol import execute
 from hgc.geometry import make_pose, quat_to_matrix
 from hgc.sim.execution import APPROACH_DISTANCE
@@ -38,7 +39,7 @@ def test_protocol_physics_sets_mass_and_the_friction_mujoco_uses(world):
     mass0, inertia0 = m.body_mass[w.object_bodies].copy(), m.body_inertia[w.object_bodies].copy()
     table = np.flatnonzero(m.geom_bodyid == 0)
     table_friction = m.geom_friction[table].copy()
-    dx.protocol_physics(w, "dexgraspbench", friction=0.3)
+    protocol_physics(w, "dexgraspbench", friction=0.3)
     assert np.allclose(m.body_mass[w.object_bodies], dx.MASS)
     assert np.allclose(m.body_inertia[w.object_bodies], inertia0 * (dx.MASS / mass0)[:, None])
     assert np.array_equal(m.geom_friction[table], table_friction)
@@ -54,14 +55,14 @@ def test_protocol_physics_sets_mass_and_the_friction_mujoco_uses(world):
         assert np.allclose(f[:, 0], 0.3)  # sliding, in every hand contact (the table's too)
         assert np.allclose(f[other != 0, 2], dx.FRICTION[1])  # [2]: torsional (2 sliding first)
     with pytest.raises(ValueError, match="evaluate.friction"):
-        dx.protocol_physics(w, "approach", friction=0.0)
+        protocol_physics(w, "approach", friction=0.0)
 
 
 def test_an_object_nobody_holds_resists_no_force_direction(world):
     """Fails-control of the force test: a resting object with gravity off slides away under
     the first force (no weight, so no friction from the table)."""
     w, _ = world
-    dx.protocol_physics(w, "dexgraspbench")
+    protocol_physics(w, "dexgraspbench")
     d = mujoco.MjData(w.model)
     w.reset(d)
     mujoco.mj_forward(w.model, d)
@@ -73,7 +74,7 @@ def test_labels_pass_the_force_test_and_open_fingers_fail(world):
     """Labels that lift in our protocol: some pass all six directions; the same grasps with the
     fingers held at the open preset never do."""
     w, found = world
-    dx.protocol_physics(w, "dexgraspbench")
+    protocol_physics(w, "dexgraspbench")
     d = mujoco.MjData(w.model)
     passed = 0
     for i, palm, c, joints in found[:6]:

@@ -67,3 +67,60 @@ def test_refinement_only_raises_scores_and_leaves_the_rest():
     assert np.all(np.diff(refined.scores) <= 0)  # ranked again
     others = np.setdiff1d(np.arange(len(ranked)), top)
     np.testing.assert_array_equal(rest.positions, ranked.positions[others])  # untouched, in their order
+
+
+def _rodrigues(axis: np.ndarray, angle: float) -> np.ndarray:
+    """The slow obvious rotation matrix about a unit ``axis`` by ``angle`` rad."""
+    x, y, z = axis
+    K = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def test_inplane_turns_against_a_rotation_by_hand():
+    """Each grasp at count evenly spaced in-plane angles: the approach axis and the distance to
+    the pivot kept, the palm turned by 2 pi (j + 1) / count about the approach through the point."""
+    from hgc.grasps.perturbation import inplane_turns
+
+    rng = np.random.default_rng(3)
+    g = _grasps(4, rng)
+    points = rng.normal(0, 0.02, (4, 3))
+    turned = inplane_turns(g, points, 12)
+    assert len(turned) == 4 * 11
+    for k in range(4):
+        R0 = quat_to_matrix(g.quaternions[k])
+        p = points[g.point_indices[k]]
+        for j in range(11):
+            row = k * 11 + j
+            turn = _rodrigues(R0[:, 2], 2 * np.pi * (j + 1) / 12)
+            np.testing.assert_allclose(quat_to_matrix(turned.quaternions[row]), turn @ R0, atol=1e-9)
+            np.testing.assert_allclose(turned.positions[row], p + turn @ (g.positions[k] - p), atol=1e-9)
+            assert turned.types[row] == g.types[k]
+    assert len(inplane_turns(g, points, 1)) == 0
+
+
+def test_refinement_by_inplane_angles_finds_the_turned_goal():
+    """A scorer that wants one in-plane angle, 90 deg from the grasp's: with 4 angles enumerated the
+    refined grasp is turned there; the random variants (5 deg at most) cannot reach it."""
+    from hgc.geometry import matrix_to_quat
+
+    rng = np.random.default_rng(4)
+    g = _grasps(1, rng)
+    R0 = quat_to_matrix(g.quaternions[0])
+    goal = _rodrigues(R0[:, 2], np.pi / 2) @ R0
+
+    class TowardTurn:
+        def score(self, points, object_index, grasps, targets):
+            R = quat_to_matrix(grasps.quaternions)
+            return np.exp(-np.linalg.norm(R - goal, axis=(1, 2)))
+
+    scorer = TowardTurn()
+    object_index = np.zeros(1, dtype=int)
+    points = g.positions.copy()  # the pivot at the palm: turns do not move it
+    g = GraspSet(g.positions, g.quaternions, g.joints, g.types, scorer.score(None, None, g, None), g.point_indices)
+    random_only = refine_by_evaluator(scorer, g, points, object_index, top=1, samples=8, shift=0.005,
+                                      turn=np.deg2rad(5), rng=np.random.default_rng(5))
+    with_turns = refine_by_evaluator(scorer, g, points, object_index, top=1, samples=8, shift=0.005,
+                                     turn=np.deg2rad(5), rng=np.random.default_rng(5), inplane=4)
+    assert random_only.scores[0] < 0.5
+    np.testing.assert_allclose(quat_to_matrix(with_turns.quaternions[0]), goal, atol=1e-9)
+    assert abs(abs(matrix_to_quat(goal) @ with_turns.quaternions[0]) - 1) < 1e-9
