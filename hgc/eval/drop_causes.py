@@ -9,7 +9,9 @@ Measured for every execution whose fingers closed on the target (``benchmarks/dr
   lifted, the same squeeze pushes it out of the fingers (a wet bar of soap);
 - during the lift (:class:`LiftTrace`, ``SceneGraspWorld.execute``'s ``on_lift``): how far
   the target slid and turned in the palm's frame before it let go, and how high it had
-  risen when the last hand contact broke.
+  risen when the last hand contact broke;
+- step by step through the squeeze and lift (:class:`GripTrace`, ``benchmarks/lift_profile.py``):
+  the palm's height (its acceleration), the object's, and the hand's grip on it.
 
 Contact forces come from ``mujoco.mj_contactForce`` (contact frame, its normal from geom 0
 to geom 1: the force on geom 1).

@@ -206,8 +206,8 @@ def execute(world: SceneGraspWorld, d: mujoco.MjData, mode: str, palm_pose: np.n
     if mode in PLACED_MODES:  # the paper's: the proposed joints are not used
         r = world.execute(d, palm_pose, type_index, target, None, approach=False, paper_squeeze=True,
                           on_stall=on_stall, on_lift=on_lift)
-        if mode == "paper_sim" and not r.success and r.highest > LIFT_SUCCESS:  # its code counts any object
-            r = dataclasses.replace(r, success=True, outcome="lifted_other")
+        if mode == "paper_sim" and not r.success and r.highest > LIFT_SUCCESS:  # its code counts any object risen
+            r = dataclasses.replace(r, success=True, outcome="lifted" if r.lift > LIFT_SUCCESS else "lifted_other")
         return r
     return world.execute(d, palm_pose, type_index, target, joints, on_stall=on_stall, on_lift=on_lift)
 

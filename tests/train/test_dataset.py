@@ -162,3 +162,19 @@ def test_first_scene_views_are_nested_subsets_of_whole_scenes():
     quarter, half, whole = (first_scene_views(Store(), indices, f) for f in (0.25, 0.5, 1.0))
     assert quarter == [2, 3] and half == [2, 3, 6, 7] and whole == indices
     assert first_scene_views(Store(), indices, 0.01) == [2, 3]  # at least one scene
+
+
+def test_first_views_keep_each_scenes_first_views_of_a_real_store(tmp_path, codec):
+    from hgc.train.loop import first_views
+
+    write_synthetic_store(tmp_path, codec, scenes=3, views_per_scene=3, n=128)
+    store = SceneStore(tmp_path, "train")
+    train, _ = split_views(store, 1)
+    meta = store.metadata()
+    one, two = first_views(store, train, 1), first_views(store, train, 2)
+    assert len(one) == 2 and len(two) == 4 and set(one) < set(two) <= set(train)
+    within = meta["view_index"].to_pylist()
+    assert all(within[i] == 0 for i in one) and all(within[i] < 2 for i in two)
+    scenes = meta["scene_id"].to_pylist()
+    assert {scenes[i] for i in one} == {scenes[i] for i in train}, "every scene keeps a view"
+    assert first_views(store, train, 0) == train

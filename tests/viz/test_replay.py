@@ -77,7 +77,7 @@ def test_replay_reproduces_the_stored_outcome_frame_by_phase(evaluation, tmp_pat
     assert r.reproduced and r.outcome == attempts[0].outcome
     assert np.isclose(r.lift, attempts[0].lift)
     order = list(dict.fromkeys(r.phases))  # each phase once, in the order seen
-    assert order[:5] == ["pre-grasp", "approach", "close", "stalled", "lift"] and order[-1] == "end", order
+    assert order[:6] == ["pre-grasp", "approach", "close", "stalled", "squeeze", "lift"] and order[-1] == "end", order
     with Image.open(r.path) as gif:
         assert gif.n_frames == len(r.frames) and gif.size == (FRAME_WIDTH, FRAME_HEIGHT)
         assert gif.info["loop"] == 0
