@@ -86,8 +86,8 @@ def main() -> None:
                          "mean_grip_carried_n": float(np.median(grips)) if grips else None}
         f = figures[mode]
         print(f"{mode}: lifted {lifted}/{len(chosen)}; peak palm acceleration (median) "
-              f"{f['peak_palm_acceleration_m_s2']:.1f} m/s^2; grip while carried (median) {f['mean_grip_carried_n']:.1f} N",
-              flush=True)
+              f"{f['peak_palm_acceleration_m_s2']:.1f} m/s^2; grip while carried (median) "
+              f"{f['mean_grip_carried_n']:.1f} N", flush=True)
     if args.plot:
         path = plot_lift_profiles(traces, TIMESTEP, args.plot,
                                   title=f"{len(chosen)} closed attempts of {Path(args.results).name}")

@@ -1,13 +1,14 @@
 """What each evaluation protocol (``evaluate.mode``) sets on a scene world before it executes grasps:
 the arm motion, the objects' masses, the contact friction, the finger servos.
 
-| mode | execution | arm motion (``hgc.sim.arm``) | physics |
-| --- | --- | --- | --- |
-| ``approach`` | ours: guarded approach, close to the grasp's joints | smooth | as built |
-| ``approach_staircase`` | the same | staircase (every result before the smooth arm) | as built |
-| ``placed`` | the paper's: placed, closed toward the final preset + 0.2 rad | staircase (squeeze and lift together, as the paper's code) | as built |
-| ``paper_sim`` | as ``placed``; any object lifted counts | staircase | the paper's public simulator's finger servos and medium viscosity (calibration only) |
-| ``dexgraspbench`` | its triple and force test (``hgc.eval.dexgraspbench``) | its own | its mass and friction |
+- ``approach``: ours (guarded approach, close to the grasp's joints), the smooth arm, as built;
+- ``approach_staircase``: the same with the staircase arm (every result before the smooth one);
+- ``placed``: the paper's (placed, closed toward the final preset + 0.2 rad), the staircase arm
+  (its code squeezes and lifts together), as built;
+- ``paper_sim``: as ``placed``, with the paper's public simulator's finger servos and medium
+  viscosity, any object lifted counting (calibration only);
+- ``dexgraspbench``: its triple and force test (``hgc.eval.dexgraspbench``), its own stages,
+  its mass and friction.
 
 ``paper_sim`` is a calibration point, not a benchmark: the public scene of HGC-Net
 (yimingli1998/hgc_net, ``assets/new_hand_lifting.xml``) drives the fingers with position servos

@@ -49,9 +49,9 @@ import mujoco
 import numpy as np
 
 from hgc.eval.dexgraspbench import dexgraspbench_execute
-from hgc.eval.physics import MODES, PLACED_MODES, check_mode, protocol_physics
 from hgc.eval.grasp_metrics import interpenetration_cm3, stall_figures
 from hgc.eval.intervals import wilson_interval
+from hgc.eval.physics import PLACED_MODES, check_mode, protocol_physics
 from hgc.geometry.segmentation import segmentation_agreement
 from hgc.hand import Hand
 from hgc.objects import ObjectLibrary

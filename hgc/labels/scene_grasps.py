@@ -52,11 +52,11 @@ from hgc.labels.robustness import robustness
 from hgc.objects.collision import fcl_objects
 from hgc.records import RowRecords
 from hgc.rng import make_rng
+from hgc.sim.arm import LIFT_HEIGHT, arm_motion
 from hgc.sim.drop import TABLE_THICKNESS
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
-from hgc.sim.arm import arm_motion
 from hgc.sim.execution_settings import execution_settings
-from hgc.sim.scene_grasp import LIFT_HEIGHT, SceneGraspWorld
+from hgc.sim.scene_grasp import SceneGraspWorld
 
 FCL_CHECKS_PER_TRIAL = 80  # proposals checked with FCL per trial granted, at most (bounds the filter time)
 

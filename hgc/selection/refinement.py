@@ -78,8 +78,8 @@ def refine_by_evaluator(scorer, ranked: GraspSet, points: np.ndarray, object_ind
                         inplane: int = 0) -> GraspSet:
     """``ranked`` (scores = the evaluator's P(lift), best first, as ``rank_by_evaluator`` returns
     it) with the first ``top`` grasps of every object each replaced by the best-scoring of itself
-    and its variants (:func:`variants`: ``samples`` random ones, ``inplane`` angles); the refined grasps ranked again by their
-    scores, the others after them in their order.
+    and its variants (:func:`variants`: ``samples`` random ones, ``inplane`` angles); the refined
+    grasps ranked again by their scores, the others after them in their order.
 
     Args: scorer: an ``EvaluatorScorer``. points: (N, 3) float m, the cloud. object_index: (N,)
         int (-1 = table; the grasps' targets are the objects under their points).

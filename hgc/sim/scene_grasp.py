@@ -25,7 +25,7 @@ import numpy as np
 
 from hgc.hand import Hand
 from hgc.hand.mjcf import TIMESTEP
-from hgc.sim.arm import LIFT_HEIGHT, LIFT_STEPS, SMOOTH, ArmMotion
+from hgc.sim.arm import LIFT_HEIGHT, SMOOTH, ArmMotion
 from hgc.sim.drop import scene_mjcf
 from hgc.sim.execution import CHUNK, THUMB_TYPES, GraspExecutor, squeeze_targets
 from hgc.sim.execution_settings import (

@@ -37,10 +37,11 @@ from hgc.geometry import make_pose, quat_to_matrix
 from hgc.hand import Hand
 from hgc.io.atomic import atomic_path
 from hgc.objects import ObjectLibrary
+from hgc.sim.arm import LIFT_HEIGHT
 from hgc.sim.camera import look_at
 from hgc.sim.drop import scene_mjcf
 from hgc.sim.execution import APPROACH_DISTANCE, pregrasp_pose
-from hgc.sim.scene_grasp import HAND_PARK, LIFT_HEIGHT, SceneGraspWorld
+from hgc.sim.scene_grasp import HAND_PARK, SceneGraspWorld
 from hgc.viz.hand_render import fit_intrinsics, label_rgba
 from hgc.viz.render import aim_camera
 from hgc.viz.scene_export import type_rgba

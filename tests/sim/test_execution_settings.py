@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hgc.geometry import make_pose, quat_to_matrix
+from hgc.sim.arm import LIFT_HEIGHT, LIFT_STEPS
 from hgc.sim.execution_settings import (
     FAST,
     LIFT_DECISION_MARGIN,
@@ -15,7 +16,7 @@ from hgc.sim.execution_settings import (
     ExecutionSettings,
     execution_settings,
 )
-from hgc.sim.scene_grasp import LIFT_HEIGHT, LIFT_STEPS, LIFT_SUCCESS, LiftVerdict, SceneGraspWorld
+from hgc.sim.scene_grasp import LIFT_SUCCESS, LiftVerdict, SceneGraspWorld
 
 
 def test_named_settings_and_their_errors():
