@@ -24,7 +24,7 @@ from pathlib import Path
 
 from benchmarks import common
 from hgc.eval.candidate_quality import candidate_figures
-from hgc.eval.export import read_results
+from hgc.viz.replay import read_results
 
 
 def main() -> None:
