@@ -14,8 +14,9 @@ executed) says, per pair, which of its candidates lift. From that file:
   any ranker of these candidates reaches; and the method's SR as a share of it;
 - the (view, object) pairs with a candidate that passed the checks, of every pair of the views.
 
-The figures are ``hgc.eval.candidate_quality``'s. The same as ``benchmarks/generator_candidates.py`` (which reads training scenes' executed
-candidates), on the evaluation's own novel-object scenes. Ends with one JSON line.
+The figures are ``hgc.eval.candidate_quality``'s: those of ``benchmarks/generator_candidates.py``
+(which reads training scenes' executed candidates), on the evaluation's own novel-object scenes.
+Ends with one JSON line.
 """
 
 from __future__ import annotations
