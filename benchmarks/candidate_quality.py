@@ -12,7 +12,11 @@ executed) says, per pair, which of its candidates lift. From that file:
   SR and CR;
 - a perfect ranking of the same candidates (the lifted ones first): the ceiling of SR and CR that
   any ranker of these candidates reaches; and the method's SR as a share of it;
-- the (view, object) pairs with a candidate that passed the checks, of every pair of the views.
+- the (view, object) pairs with a candidate that passed the checks, of every pair of the views;
+- with ``--again N``: the first N lifted candidates executed once more in their scene under the
+  evaluation's protocol, each with one small pose error (5 deg or 5 mm, about the object's centre)
+  and a friction drawn from 0.5-1.0 (``hgc.train.generator_trials.soft_lifts``, the soft labels'
+  draw): the share that lifts again, how wide the basin of what lifted is.
 
 The figures are ``hgc.eval.candidate_quality``'s: those of ``benchmarks/generator_candidates.py``
 (which reads training scenes' executed candidates), on the evaluation's own novel-object scenes.
@@ -23,15 +27,49 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mujoco
+import numpy as np
+
 from benchmarks import common
 from hgc.eval.candidate_quality import candidate_figures
-from hgc.viz.replay import read_results
+from hgc.eval.intervals import wilson_interval
+from hgc.hand import load_hand
+from hgc.io import SceneStore
+from hgc.rng import make_rng
+from hgc.train.generator_trials import soft_lifts
+from hgc.viz.replay import build_world, find_library, read_attempt, read_results
+
+
+def lift_again(out: dict, grasps: dict, count: int, seed: int) -> tuple[int, int]:
+    """(lifted again, tried) of the first ``count`` lifted rows of a grasps file, each executed once
+    more with one pose error and a drawn friction (module docstring), in its own scene."""
+    hand = load_hand(out.get("hand", "hit_dlr2"))
+    store = SceneStore(Path(out["scene_root"]), "test")
+    ids = store.metadata()["view_id"].to_pylist()
+    rows = np.flatnonzero(np.asarray(grasps["success"], dtype=bool))[:count]
+    rng = make_rng(seed, "candidate-quality-again")
+    again, worlds = 0, {}
+    for n in rows:
+        view = store.view(ids.index(str(grasps["view_id"][n])))
+        if view.scene_id not in worlds:
+            lib = find_library([out.get("library_root"), out["scene_root"]], [o for o, _ in view.objects])
+            worlds = {view.scene_id: build_world(hand, [lib.get(o) for o, _ in view.objects],
+                                                 np.stack([q for _, q in view.objects]),
+                                                 out.get("table_half_extent", 0.4), out.get("mode", "approach"),
+                                                 out.get("friction"))}
+        world = worlds[view.scene_id]
+        a = read_attempt(grasps, int(n), view.objects)
+        again += soft_lifts(world, mujoco.MjData(world.model), a.palm_pose, a.type, a.object_index, a.joints, 1, rng)
+    return again, len(rows)
 
 
 def main() -> None:
     p = common.parser(__doc__, config=False, data_dir=None)
     p.add_argument("results", help="an evaluation's JSON (flows.evaluate --out) run with a wide evaluate.per_object")
     p.add_argument("--top", type=int, default=2, help="grasps per pair the ranked and perfect rows send (paper: 2)")
+    p.add_argument("--again", type=int, default=0, metavar="N",
+                   help="execute the first N lifted candidates once more under a small pose error and friction 0.5-1")
+    p.add_argument("--seed", type=int, default=0, help="the --again draws")
     args = p.parse_args()
     out, grasps = read_results(args.results)
     names = list(out["per_type"])
@@ -47,8 +85,15 @@ def main() -> None:
                                      if v["candidates"]))
     print(f"  top {args.top} as ranked: SR {pct(f['ranked_sr'])} CR {pct(f['ranked_cr'])}; perfect ranking: SR "
           f"{pct(f['perfect_sr'])} CR {pct(f['perfect_cr'])}; ranked / perfect {f['ranked_over_perfect']:.2f}")
-    common.emit({"results": str(args.results), **{k: v for k, v in f.items() if k not in ("per_type", "per_rank")},
-                 "per_type": {k: v["lift_rate"] for k, v in f["per_type"].items()}})
+    figures = {"results": str(args.results), **{k: v for k, v in f.items() if k not in ("per_type", "per_rank")},
+               "per_type": {k: v["lift_rate"] for k, v in f["per_type"].items()}}
+    if args.again:
+        again, tried = lift_again(out, grasps, args.again, args.seed)
+        figures.update(lift_again=again / max(tried, 1), lift_again_ci95=list(wilson_interval(again, tried)),
+                       lift_again_tried=tried)
+        print(f"  lifted candidates lifting again under one 5 mm / 5 deg error and friction 0.5-1.0: {again}/{tried} "
+              f"({pct(again / max(tried, 1))})")
+    common.emit(figures)
 
 
 if __name__ == "__main__":
