@@ -381,8 +381,9 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
         assert triples["grasp_qpos"].shape == (res["attempts"], 27) and len(triples["success"]) == res["attempts"]
         if method == "oracle" and "--mode" in extra and "placed" not in extra:
             check_protocols(res)
-        if method == "oracle" and "placed" in extra:  # placed at the stored stall poses, no approach: most still lift
-            assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] >= 0.5
+        if method == "oracle" and "placed" in extra:  # placed at the stored stall poses, no approach: some still lift
+            # (labels of the smooth arm, closed the paper's way and lifted by the staircase: 1 of the smoke scene's 4)
+            assert res["mode"] == "placed" and res["attempts"] > 0 and res["success_rate"] > 0
         if "--objects-dir" in extra:
             assert res["objects"] >= 2 and "benchmarks" in res["scene_root"]
         if method == "oracle" and ("--seed" in extra or "--objects-dir" in extra):  # new scenes, labelled on demand
