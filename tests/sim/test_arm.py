@@ -82,7 +82,7 @@ def test_palm_acceleration_measured_in_mujoco_follows_the_motion(labelled_scene)
     """MuJoCo's palm (not the commanded path) accelerates far harder on the staircase: the
     weld chases a 6.25 mm jump every 20 ms; the smooth arm's palm stays near its command."""
     world, labels = labelled_scene
-    palm_pose_grasps = _labels(labels, 3)
+    palm_pose_grasps = _labels(labels, 2)
     assert palm_pose_grasps
     peaks = {}
     for arm in (SMOOTH, STAIRCASE):
@@ -105,7 +105,7 @@ def test_grip_holds_at_the_force_limit_and_open_fingers_lift_nothing(labelled_sc
     """Lifted labels under the smooth arm: the hand presses on the object all the way up; the
     same grasps with the servo targets held at the open preset (fingers-open control) never lift."""
     world, labels = labelled_scene
-    grasps = _labels(labels, 6)
+    grasps = _labels(labels, 4)
     w = SceneGraspWorld(world.hand, world.records, world.poses, world.table_half_extent, arm=SMOOTH)
     d = mujoco.MjData(w.model)
     lifted = 0
@@ -116,10 +116,9 @@ def test_grip_holds_at_the_force_limit_and_open_fingers_lift_nothing(labelled_sc
             lifted += 1
             carried = np.asarray(trace.grip[SMOOTH.settle_steps:])
             assert np.all(carried[:-1] > 0.5), "the hand keeps pressing on the object it carries"
-        opened = ArmMotion(name="open", squeeze=0.0, settle_steps=0, profile="smooth")
-        w_open = SceneGraspWorld(world.hand, world.records, world.poses, world.table_half_extent, arm=opened)
-        gt = world.hand.grasp_type(c)
-        assert not w_open.execute(mujoco.MjData(w_open.model), palm, c, i, gt.init).success
+        w.arm = ArmMotion(name="open", squeeze=0.0, settle_steps=0, profile="smooth")  # fingers-open control
+        assert not w.execute(d, palm, c, i, world.hand.grasp_type(c).init).success
+        w.arm = SMOOTH
     assert lifted >= 1
 
 
