@@ -31,18 +31,20 @@ import mujoco
 import numpy as np
 
 from benchmarks import common
+from hgc.config import load_config
 from hgc.eval.candidate_quality import candidate_figures
 from hgc.eval.intervals import wilson_interval
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.rng import make_rng
 from hgc.train.generator_trials import soft_lifts
-from hgc.viz.replay import build_world, find_library, read_attempt, read_results
+from hgc.viz.replay import read_attempt, read_results, results_world
 
 
-def lift_again(out: dict, grasps: dict, count: int, seed: int) -> tuple[int, int]:
+def lift_again(out: dict, grasps: dict, count: int, seed: int, table_half_extent: float) -> tuple[int, int]:
     """(lifted again, tried) of the first ``count`` lifted rows of a grasps file, each executed once
-    more with one pose error and a drawn friction (module docstring), in its own scene."""
+    more with one pose error and a drawn friction (module docstring), in its own scene
+    (``table_half_extent``: m, where the evaluation's JSON does not say)."""
     hand = load_hand(out.get("hand", "hit_dlr2"))
     store = SceneStore(Path(out["scene_root"]), "test")
     ids = store.metadata()["view_id"].to_pylist()
@@ -51,12 +53,9 @@ def lift_again(out: dict, grasps: dict, count: int, seed: int) -> tuple[int, int
     again, worlds = 0, {}
     for n in rows:
         view = store.view(ids.index(str(grasps["view_id"][n])))
-        if view.scene_id not in worlds:
-            lib = find_library([out.get("library_root"), out["scene_root"]], [o for o, _ in view.objects])
-            worlds = {view.scene_id: build_world(hand, [lib.get(o) for o, _ in view.objects],
-                                                 np.stack([q for _, q in view.objects]),
-                                                 out.get("table_half_extent", 0.4), out.get("mode", "approach"),
-                                                 out.get("friction"))}
+        if view.scene_id not in worlds:  # a scene's views share one world (each execution starts from rest)
+            worlds[view.scene_id] = results_world(out, view, hand, table_half_extent, out.get("mode", "approach"),
+                                                  out.get("friction"))
         world = worlds[view.scene_id]
         a = read_attempt(grasps, int(n), view.objects)
         again += soft_lifts(world, mujoco.MjData(world.model), a.palm_pose, a.type, a.object_index, a.joints, 1, rng)
@@ -88,7 +87,7 @@ def main() -> None:
     figures = {"results": str(args.results), **{k: v for k, v in f.items() if k not in ("per_type", "per_rank")},
                "per_type": {k: v["lift_rate"] for k, v in f["per_type"].items()}}
     if args.again:
-        again, tried = lift_again(out, grasps, args.again, args.seed)
+        again, tried = lift_again(out, grasps, args.again, args.seed, load_config(None).scenes.table_half_extent)
         figures.update(lift_again=again / max(tried, 1), lift_again_ci95=list(wilson_interval(again, tried)),
                        lift_again_tried=tried)
         print(f"  lifted candidates lifting again under one 5 mm / 5 deg error and friction 0.5-1.0: {again}/{tried} "

@@ -33,7 +33,7 @@ from hgc.hand import load_hand
 from hgc.hand.mjcf import TIMESTEP
 from hgc.io import SceneStore
 from hgc.viz.lift_profile import plot_lift_profiles
-from hgc.viz.replay import build_world, find_library, read_attempt, read_results
+from hgc.viz.replay import read_attempt, read_results, results_world
 
 CLOSED = ("lifted", "dropped", "no_thumb")  # outcomes whose fingers closed on the target
 
@@ -57,12 +57,12 @@ def main() -> None:
     traces = {m: {"acceleration": [], "grip": [], "rise": []} for m in modes}
     figures = {}
     for mode in modes:
-        lifted, peaks, grips = 0, [], []
+        lifted, peaks, grips, worlds = 0, [], [], {}
         for n in chosen:
             view = store.view(ids.index(str(grasps["view_id"][n])))
-            lib = find_library([out.get("library_root"), out["scene_root"]], [o for o, _ in view.objects])
-            world = build_world(hand, [lib.get(o) for o, _ in view.objects], np.stack([q for _, q in view.objects]),
-                                out.get("table_half_extent", cfg.scenes.table_half_extent), mode, None)
+            if view.scene_id not in worlds:  # a scene's views share one world (each execution starts from rest)
+                worlds[view.scene_id] = results_world(out, view, hand, cfg.scenes.table_half_extent, mode, None)
+            world = worlds[view.scene_id]
             a = read_attempt(grasps, n, view.objects)
             trace = GripTrace(world.model, world.idx)
             r = execute(world, mujoco.MjData(world.model), mode, a.palm_pose, a.type, a.object_index, a.joints,

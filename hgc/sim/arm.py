@@ -23,10 +23,12 @@ a pinch). ``ArmMotion.squeeze`` keeps it a setting of the motion.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 
+from hgc.hand.mjcf import TIMESTEP
 from hgc.sim.execution import CHUNK, HOLD_SQUEEZE
 
 LIFT_HEIGHT = 0.25  # m the wrist rises
@@ -71,7 +73,8 @@ class ArmMotion:
             raise ValueError(f"arm motion {self.name!r}: profile must be smooth or staircase, got {self.profile!r}")
 
     def rise(self, step: int) -> float:
-        """m the wrist target has risen ``step`` physics steps after the squeeze began (settle included)."""
+        """m the wrist target has risen ``step`` physics steps after the squeeze began (settle included):
+        the obvious step-by-step definition, which :attr:`rises` tabulates."""
         k = step - self.settle_steps
         if k <= 0:
             return 0.0
@@ -80,11 +83,15 @@ class ArmMotion:
             return LIFT_HEIGHT * min(1.0, chunk_end / self.lift_steps)
         return LIFT_HEIGHT * float(min_jerk(k / self.lift_steps))
 
+    @cached_property
+    def rises(self) -> np.ndarray:
+        """(settle_steps + lift_steps,) float m: :meth:`rise` of steps 1, 2, ... to the top, tabulated
+        once per motion (every execution reads it at every step). Non-decreasing."""
+        return np.array([self.rise(k) for k in range(1, self.settle_steps + self.lift_steps + 1)])
+
     @property
     def peak_acceleration(self) -> float:
         """m/s^2 of the commanded wrist path (smooth; the staircase's is unbounded: a jump per chunk)."""
-        from hgc.hand.mjcf import TIMESTEP
-
         if self.profile == "staircase":
             return float("inf")
         return MIN_JERK_PEAK * LIFT_HEIGHT / (self.lift_steps * TIMESTEP) ** 2

@@ -165,16 +165,20 @@ class SceneGraspWorld:
         lost, on_step = 0, self.executor.on_step
         verdict = LiftVerdict(z0) if self.executor.settings.decide_lift else None
         lift = None
-        total = arm.settle_steps + arm.lift_steps + HOLD_STEPS
-        for k in range(1, total + 1):  # k: the step since the squeeze began
-            rise = arm.rise(k)
-            d.mocap_pos[0] = t + np.array([0.0, 0.0, rise])
-            mujoco.mj_step(m, d)
-            steps += 1
-            if on_lift is not None:
-                on_lift(d, int(body), k)
-            if k % CHUNK:
-                continue
+        path = np.concatenate([arm.rises, np.full(HOLD_STEPS, LIFT_HEIGHT)])  # the wrist's rise at each step
+        for k0 in range(0, len(path), CHUNK):
+            chunk = path[k0:k0 + CHUNK]
+            if on_lift is None and chunk[0] == chunk[-1]:  # one target for the chunk (the path never falls)
+                d.mocap_pos[0] = t + np.array([0.0, 0.0, chunk[0]])
+                mujoco.mj_step(m, d, nstep=len(chunk))
+            else:
+                for j, z in enumerate(chunk, k0 + 1):  # j: the step since the squeeze began
+                    d.mocap_pos[0] = t + np.array([0.0, 0.0, z])
+                    mujoco.mj_step(m, d)
+                    if on_lift is not None:
+                        on_lift(d, int(body), j)
+            k, rise = k0 + len(chunk), float(chunk[-1])
+            steps += len(chunk)
             phase = "squeeze" if k <= arm.settle_steps else "lift" if k <= arm.settle_steps + arm.lift_steps else "hold"
             if on_step is not None:  # the executor's tracing hook (GraspExecutor.on_step)
                 on_step(d, phase)

@@ -319,6 +319,19 @@ def find_library(candidates: list, object_ids: list[str]) -> ObjectLibrary:
                             "<data-dir>/benchmarks/<folder> for --objects-dir scenes)")
 
 
+def results_world(out: dict, view, hand: Hand, table_half_extent: float, mode: str, friction: float | None,
+                  library_root: str | Path | None = None) -> SceneGraspWorld:
+    """The scene world of a stored view of an evaluation (``out``: its JSON), judged by ``mode`` and
+    ``friction``; its objects from the first library of ``library_root``, the JSON's ``library_root``,
+    ``scene_root`` and the folders above it that holds them (:func:`find_library`).
+    ``table_half_extent``: m, used when the JSON does not say."""
+    scene_root = Path(out["scene_root"])
+    lib = find_library([library_root, out.get("library_root"), scene_root, *scene_root.resolve().parents[:3]],
+                       [o for o, _ in view.objects])
+    return build_world(hand, [lib.get(o) for o, _ in view.objects], np.stack([p for _, p in view.objects]),
+                       out.get("table_half_extent", table_half_extent), mode, friction)
+
+
 def replay_results(results: str | Path, attempt: int, hand: Hand, table_half_extent: float,
                    out_path: str | Path | None = None, library_root: str | Path | None = None,
                    frame_every: float = FRAME_EVERY) -> Replay:
@@ -345,11 +358,8 @@ def replay_results(results: str | Path, attempt: int, hand: Hand, table_half_ext
         raise ValueError(f"attempt {attempt}: view {view_id} is not in {scene_root}'s test split; run from the "
                          "folder the evaluation ran in (scene_root is relative to it)")
     view = store.view(ids.index(view_id))
-    lib = find_library([library_root, out.get("library_root"), scene_root, *scene_root.resolve().parents[:3]],
-                       [o for o, _ in view.objects])
-    world = build_world(hand, [lib.get(o) for o, _ in view.objects], np.stack([p for _, p in view.objects]),
-                        out.get("table_half_extent", table_half_extent), out.get("mode", "approach"),
-                        out.get("friction"))
+    world = results_world(out, view, hand, table_half_extent, out.get("mode", "approach"), out.get("friction"),
+                          library_root)
     a = read_attempt(grasps, attempt, view.objects)
     return replay_attempt(world, a, out.get("mode", "approach"), out_path, view.camera_pose,
                           title=f"attempt {attempt}: {hand.type_names[a.type]} on {a.object_id} ({view_id})",

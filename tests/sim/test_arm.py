@@ -137,3 +137,11 @@ def test_modes_pick_their_motion_and_paper_sim_sets_its_servos(labelled_scene):
         assert r.outcome != "unstable", "the stiff servos stay stable at our time step"
     with pytest.raises(ValueError, match="evaluate.mode"):
         protocol_physics(w, "sideways")
+
+
+def test_tabulated_rises_are_the_step_by_step_ones():
+    for arm in (SMOOTH, STAIRCASE):
+        table = arm.rises
+        assert len(table) == arm.settle_steps + arm.lift_steps
+        assert all(table[k - 1] == arm.rise(k) for k in range(1, len(table) + 1))
+        assert np.all(np.diff(table) >= 0) and table[-1] == pytest.approx(LIFT_HEIGHT)
