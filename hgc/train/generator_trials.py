@@ -68,11 +68,10 @@ def generator_method(predictor, hand, cfg):
 def batch_views(store, batch: int, views_per_scene: int) -> list[int]:
     """Indices of the store's views of scene batch ``batch``: the first ``views_per_scene`` of
     each scene (0 = all of them)."""
-    meta = store.metadata()
-    batches = meta["batch"].to_numpy()
-    view_index = meta["view_index"].to_numpy()
-    keep = (batches == batch) & ((view_index < views_per_scene) if views_per_scene else True)
-    return np.flatnonzero(keep).tolist()
+    from hgc.train.loop import first_views  # here: the loop module imports torch
+
+    in_batch = np.flatnonzero(store.metadata()["batch"].to_numpy() == batch).tolist()
+    return first_views(store, in_batch, views_per_scene)
 
 
 def soft_lifts(world, d: mujoco.MjData, palm: np.ndarray, type_index: int, target: int, joints: np.ndarray,
