@@ -4,7 +4,7 @@
         [--checkpoint CKPT | --perturb tilt:10] [--physics force=5 ...] [--pictures DIR]
 
 Executes grasps on the first ``--scenes`` scenes of ``--split`` with the evaluation's
-protocol (``hgc.eval.protocol.evaluate_views``): the stored labels (the oracle), optionally
+protocol (``hgc.eval.protocol.score_views``): the stored labels (the oracle), optionally
 each moved once by ``--perturb KIND:AMOUNT`` (deg for inplane / tilt, mm for sideways /
 depth; ``hgc.grasps.perturbation``), or the grasps of a checkpoint's predictor. Every
 attempt whose fingers closed on its target is traced (``hgc.eval.drop_causes``). Prints, for the
@@ -38,11 +38,12 @@ import numpy as np
 from hgc.baselines.simple import oracle_method
 from hgc.eval.drop_causes import LiftTrace, stall_state
 from hgc.eval.intervals import wilson_interval
-from hgc.eval.protocol import evaluate_views
+from hgc.eval.protocol import score_views
 from hgc.grasps.perturbation import KINDS, perturbed_method
 from hgc.hand import load_hand
 from hgc.io.scenes import stored_views
 from hgc.objects import ObjectLibrary
+from hgc.selection.proposals import propose_views
 from hgc.sim.execution import HOLD_SQUEEZE
 
 PHYSICS = ("force", "noslip", "impratio", "torsion")
@@ -141,8 +142,8 @@ def main() -> None:
         return on_stall, trace.record
 
     t0 = time.perf_counter()
-    result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
-                            per_object=cfg.evaluate.per_object, mode=cfg.evaluate.mode, observe=observe)
+    result = score_views(store, propose_views(store, indices, propose, cfg.evaluate.per_object), hand, library,
+                         cfg.scenes.table_half_extent, mode=cfg.evaluate.mode, observe=observe)
     att = result.attempts
     rows = []
     for a, row in zip(att, traced, strict=True):

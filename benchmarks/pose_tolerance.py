@@ -30,11 +30,12 @@ import numpy as np
 
 from hgc.baselines.simple import oracle_method
 from hgc.eval.intervals import wilson_interval
-from hgc.eval.protocol import evaluate_views
+from hgc.eval.protocol import score_views
 from hgc.grasps.perturbation import perturbed_method
 from hgc.hand import load_hand
 from hgc.io.scenes import stored_views
 from hgc.objects import ObjectLibrary
+from hgc.selection.proposals import propose_views
 
 # (label, kind, amount): the perturbations of issue 17's table
 PERTURBATIONS = [
@@ -73,8 +74,8 @@ def main() -> None:
     rows_wanted = [p for p in PERTURBATIONS if args.only is None or p[1] in args.only or p[2] == 0.0]
     for label, kind, amount in rows_wanted:
         propose = perturbed_method(oracle_method(), kind, amount, args.seed)
-        result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
-                                per_object=cfg.evaluate.per_object, mode=cfg.evaluate.mode)
+        result = score_views(store, propose_views(store, indices, propose, cfg.evaluate.per_object), hand, library,
+                             cfg.scenes.table_half_extent, mode=cfg.evaluate.mode)
         att = result.attempts
         ok = sum(a.success for a in att)
         lo, hi = wilson_interval(ok, len(att))

@@ -17,11 +17,12 @@ import numpy as np
 
 from benchmarks import common
 from hgc.config import load_config
-from hgc.eval.protocol import evaluate_views
+from hgc.eval.protocol import score_views
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.objects import ObjectLibrary
 from hgc.selection.methods import evaluation_predictor, evaluation_scorer, hgc_method_from_config
+from hgc.selection.proposals import propose_views
 from hgc.selection.ranking import fit_type_bias
 from hgc.train.loop import split_views
 
@@ -36,8 +37,8 @@ def main() -> None:
     select = hgc_method_from_config(evaluation_predictor(a.checkpoint, ev), hand, cfg, evaluation_scorer(ev))
     store = SceneStore(a.data_dir, "train")
     _, val = split_views(store, cfg.evaluator.val_scenes)
-    result = evaluate_views(store, val, hand, ObjectLibrary(a.data_dir), select, cfg.scenes.table_half_extent,
-                            per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
+    result = score_views(store, propose_views(store, val, select, ev.per_object), hand, ObjectLibrary(a.data_dir),
+                         cfg.scenes.table_half_extent, mode=ev.mode, friction=ev.friction)
     att = [x for x in result.attempts if x.score > 0]  # the fallback's unscored grasps carry score 0
     prob = np.array([x.score for x in att])
     lifted = np.array([x.success for x in att])

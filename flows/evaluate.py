@@ -1,14 +1,17 @@
 """Evaluate a grasp method in MuJoCo on test scenes of novel objects (Prefect flow, tracked in MLflow).
 
     python -m flows.evaluate [--config ...] [--checkpoint PATH|models:/NAME/VERSION]
-        [--method hgc|graspit|oracle|random] [--scenes N] [--seed S] [--objects-dir DIR]
+        [--method hgc|graspit|oracle|random | --grasps FILE.npz] [--scenes N] [--seed S] [--objects-dir DIR]
         [--mode approach|approach_staircase|placed|paper_sim|dexgraspbench[,...]] [--friction MU[,...]] [--clearing]
         [--out results.json]
 
 The scenes (``hgc.eval.scene_choice``): the stored test split, or new scenes of the library's
-test objects built from ``--seed``, or of the meshes in ``--objects-dir``. Per view and object
-the best ``evaluate.per_object`` grasps are executed by each protocol (``hgc.eval.protocol``;
-several modes and frictions judge the same grasps, ``hgc.eval.sweep``). Prints a table
+test objects built from ``--seed``, or of the meshes in ``--objects-dir``. The method proposes
+first: per view and object its best ``evaluate.per_object`` grasps go into a grasp file
+(``hgc.selection.proposals``, ``hgc.eval.grasp_file``); then each protocol scores that file
+(``hgc.eval.protocol``; several modes and frictions judge the same grasps, ``hgc.eval.sweep``),
+never the method. ``--grasps FILE`` scores a file written elsewhere (another method's, on the
+same scenes) the same way. Prints a table
 (``hgc.eval.report``), writes JSON, the grasps as DexGraspBench triples (``hgc.eval.export``),
 pictures and replays (``hgc.viz``), and logs one MLflow run per protocol (experiment
 ``hgc-evaluate``). ``--clearing`` runs the sequential clearing mode (``hgc.eval.clearing``).
@@ -20,7 +23,6 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-import numpy as np
 from prefect import flow, task
 from prefect.cache_policies import NONE
 
@@ -30,16 +32,15 @@ from flows.options import StageArgs, make_parser, run_main
 from hgc.baselines.by_name import METHODS, make_method
 from hgc.config import Config
 from hgc.eval.benchmark import BENCHMARKS_DIR
-from hgc.eval.protocol import evaluate_views, summarize
+from hgc.eval.protocol import score_views, summarize
 from hgc.eval.report import clearing_table, table
 from hgc.eval.scene_choice import evaluation_scenes, evaluation_views, scene_count
-from hgc.eval.sweep import Protocol, memoized, protocol_name, protocols_of
+from hgc.eval.sweep import Protocol, protocol_name, protocols_of
 from hgc.hand import load_hand
 from hgc.io.atomic import write_json
 from hgc.io.objects import OBJECTS_DIR
 from hgc.io.scenes import SCENES_DIR
 from hgc.objects import ObjectLibrary
-from hgc.selection.top_k import pick_per_object
 from hgc.tracking import DEFAULT_TRACKING_URI, local_checkpoint, log_results
 
 EXPERIMENT = "hgc-evaluate"
@@ -59,51 +60,62 @@ def label_if_needed(cfg: Config, scene_root: str, library_root: str, method: str
     return label_benchmark(cfg, scene_root, library_root)
 
 
-@task(task_run_name="evaluate-{method}")
-def evaluate_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
-                  scenes: int | None, seed: int, protocols: list[Protocol]) -> tuple[list[dict], dict, dict]:
-    """(one summary per protocol, the first protocol's raw result, view index -> (grasps executed
-    there, the labels they were chosen by) for the first ``evaluate.pictures`` views)."""
+@task(task_run_name="propose-{method}")
+def propose_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
+                 scenes: int | None, seed: int, grasps_path: str) -> str:
+    """The method on every evaluated view: its best ``evaluate.per_object`` grasps per object (or
+    cluster), written as a grasp file (``hgc.eval.grasp_file``); returns its path."""
+    from hgc.eval.grasp_file import target_poses, write_grasp_file
     from hgc.selection.methods import view_segmenter
+    from hgc.selection.proposals import propose_views
 
     hand = load_hand(cfg.hand.name)
     store, indices = evaluation_views(scene_root, scenes)
+    propose = make_method(cfg, method, checkpoint, ObjectLibrary(library_root), seed)
+    proposals = propose_views(store, indices, propose, cfg.evaluate.per_object,
+                              segment=view_segmenter(cfg.evaluate, cfg.run.seed), log=print, method=method)
+    return str(write_grasp_file(grasps_path, hand, proposals, target_poses(store, proposals)))
+
+
+@task(task_run_name="score")
+def score_task(cfg: Config, scene_root: str, library_root: str, grasps_path: str, scenes: int | None,
+               protocols: list[Protocol]) -> tuple[list[dict], object, object]:
+    """(one summary per protocol, the first protocol's raw result, the grasps scored): the grasp
+    file's grasps executed by each protocol; no model is asked anything."""
+    from hgc.eval.grasp_file import check_objects, read_grasp_file
+
+    hand = load_hand(cfg.hand.name)
+    store, _ = evaluation_views(scene_root, scenes)
+    proposals = read_grasp_file(grasps_path, hand)
+    check_objects(grasps_path, proposals, store)
     library = ObjectLibrary(library_root)
-    method_propose = memoized(make_method(cfg, method, checkpoint, library, seed))
-    segment = view_segmenter(cfg.evaluate, cfg.run.seed)  # None: the stored segmentation
-    pictured = {store.view(i).view_id: i for i in indices[:cfg.evaluate.pictures]}
-    shown: dict[int, tuple] = {}
-
-    def propose(view):
-        grasps = method_propose(view)
-        if view.view_id in pictured:  # kept, so the pictures show these grasps without proposing again
-            picked = [k for _, k in pick_per_object(grasps, view.object_index, cfg.evaluate.per_object)]
-            shown[pictured[view.view_id]] = (grasps.select(np.array(picked, dtype=int)),
-                                             view.object_index if segment else None)
-        return grasps
-
     outs, first = [], None
     for mode, friction in protocols:
         print(f"protocol {protocol_name(mode, friction)}", flush=True)
-        result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
-                                per_object=cfg.evaluate.per_object, mode=mode, friction=friction, log=print,
-                                segment=segment)
-        if first is None:
-            first = result
-        else:  # proposed once, in the first protocol: that is the method's time
-            result.propose_s = first.propose_s
-        outs.append(summarize(method, result, hand.type_names))
-    return outs, first, shown
+        result = score_views(store, proposals, hand, library, cfg.scenes.table_half_extent, mode=mode,
+                             friction=friction, log=print)
+        first = result if first is None else first
+        outs.append(summarize(proposals.method or Path(grasps_path).stem, result, hand.type_names))
+    return outs, first, proposals
 
 
-@task(cache_policy=NONE)  # grasps and attempts as inputs: nothing to cache by
-def pictures_task(cfg: Config, scene_root: str, library_root: str, shown: dict, out_dir: str) -> list[str]:
+@task(cache_policy=NONE)  # grasps as inputs: nothing to cache by
+def pictures_task(cfg: Config, scene_root: str, library_root: str, proposals, scenes: int | None,
+                  out_dir: str) -> list[str]:
+    """The pictures of the first ``evaluate.pictures`` views with the grasps the file sent there."""
+    from hgc.selection.methods import view_segmenter
     from hgc.viz.pictures import view_pictures
 
     hand = load_hand(cfg.hand.name)
-    return [str(p) for i, (grasps, labels) in sorted(shown.items())
-            for p in view_pictures(scene_root, "test", i, grasps, hand, cfg.scenes.table_half_extent, out_dir,
-                                   library_root, labels)]
+    store, indices = evaluation_views(scene_root, scenes)
+    segment = view_segmenter(cfg.evaluate, cfg.run.seed)  # the clusters the method saw, drawn instead of objects
+    paths = []
+    for i in indices[:cfg.evaluate.pictures]:
+        view = store.view(i)
+        grasps = proposals.grasp_set(proposals.of_view(view.view_id))
+        paths += view_pictures(scene_root, "test", i, grasps, hand, cfg.scenes.table_half_extent, out_dir,
+                               library_root, segment(view.points) if segment else None)
+    return [str(p) for p in paths]
 
 
 @task(cache_policy=NONE)  # grasps and attempts as inputs: nothing to cache by
@@ -118,10 +130,10 @@ def replays_task(cfg: Config, scene_root: str, library_root: str, scenes: int | 
 
 
 @task(cache_policy=NONE)  # grasps and attempts as inputs: nothing to cache by
-def export_task(cfg: Config, path: str, attempts: list) -> str:
-    from hgc.eval.export import export_attempts
+def export_task(cfg: Config, path: str, proposals, attempts: list) -> str:
+    from hgc.eval.grasp_file import write_results_file
 
-    return str(export_attempts(path, load_hand(cfg.hand.name), attempts))
+    return str(write_results_file(path, load_hand(cfg.hand.name), proposals, attempts))
 
 
 @task(task_run_name="clearing-{method}")
@@ -143,9 +155,11 @@ def track_task(tracking_uri: str, method: str, params: dict, out: dict, files: l
 def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", checkpoint: str | None = None,
                   scenes: int | None = None, seed: int | None = None, objects_dir: str | None = None,
                   export: str | None = None, tracking_uri: str = DEFAULT_TRACKING_URI,
-                  pictures_dir: str | None = None, protocols: list[Protocol] | None = None) -> dict:
-    """The evaluation; returns the first protocol's summary, every protocol's in ``protocols``
-    (each with its ``mlflow_run_id``)."""
+                  pictures_dir: str | None = None, protocols: list[Protocol] | None = None,
+                  grasps: str | None = None) -> dict:
+    """The evaluation: the method proposes on every view into a grasp file, which each protocol
+    scores (``grasps``: a grasp file given, scored as it is, no method run); returns the first
+    protocol's summary, every protocol's in ``protocols`` (each with its ``mlflow_run_id``)."""
     cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
     protocols = protocols or [(cfg.evaluate.mode, cfg.evaluate.friction)]
     scenes = scene_count(cfg, scenes)
@@ -155,15 +169,18 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
     labelled = label_if_needed(cfg, scene_root, library_root, method, scenes)
     scene_root = labelled or scene_root
     method_seed = cfg.run.seed if seed is None else seed
-    outs, result, shown = evaluate_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed,
-                                        protocols)
-    if shown:
-        outs[0]["pictures"] = pictures_task(cfg, scene_root, library_root, shown, pictures_dir)
+    given = grasps
+    if grasps is None:
+        grasps = propose_task(cfg, scene_root, library_root, method, checkpoint, scenes, method_seed,
+                              export or str(Path(pictures_dir) / "grasps.npz"))
+    outs, result, proposals = score_task(cfg, scene_root, library_root, grasps, scenes, protocols)
+    if cfg.evaluate.pictures:
+        outs[0]["pictures"] = pictures_task(cfg, scene_root, library_root, proposals, scenes, pictures_dir)
     if cfg.evaluate.replays and result.attempts:
         outs[0]["replays"] = replays_task(cfg, scene_root, library_root, scenes, result.attempts, protocols[0],
                                           pictures_dir)
     if export:
-        outs[0]["grasps_file"] = export_task(cfg, export, result.attempts)
+        outs[0]["grasps_file"] = export_task(cfg, export, proposals, result.attempts)
     storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
     settings = cfg.to_dict()["evaluate"]  # what it ran with (the planner's budget, ...)
     for n, out in enumerate(outs):
@@ -173,7 +190,8 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
         out["library_root"] = str(Path(library_root).resolve())
         out["table_half_extent"] = cfg.scenes.table_half_extent
         out["evaluate"] = settings
-        params = {"method": method, "checkpoint": checkpoint or "shipped", "scenes": out["scenes"],
+        params = {"method": out["method"], "checkpoint": checkpoint or "shipped", "grasps": given or "",
+                  "scenes": out["scenes"],
                   "views": out["views"], "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "",
                   "mode": out["mode"], "friction": out["friction"] if out["friction"] is not None else "as built",
                   "evaluate": settings}
@@ -202,6 +220,8 @@ def main(args: StageArgs) -> None:
     x = args.extra
     cfg = args.config
     protocols = protocols_of(cfg, x.mode, x.friction)
+    if x.clearing and x.grasps:
+        raise ValueError("--clearing runs a method on scenes it changes: give --method, not --grasps")
     if x.clearing and len(protocols) > 1:
         raise ValueError("--clearing runs one protocol: give one --mode and at most one --friction")
     cfg = cfg.replace(evaluate=cfg.evaluate.replace(mode=protocols[0][0], friction=protocols[0][1]))
@@ -222,8 +242,14 @@ def main(args: StageArgs) -> None:
     else:
         export = str(Path(x.out).with_suffix(".npz")) if x.out else None
         pictures = str(Path(x.out).with_name(f"{Path(x.out).stem}-pictures")) if x.out else None
+        grasps = None
+        if x.grasps:  # checked before the flow: one line naming the file and what is wrong
+            from hgc.eval.grasp_file import read_grasp_file
+
+            read_grasp_file(x.grasps, load_hand(cfg.hand.name))
+            grasps = str(Path(x.grasps).resolve())
         out = evaluate_flow(cfg, args.data_url, x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
-                            args.tracking_uri, pictures, protocols)
+                            args.tracking_uri, pictures, protocols, grasps)
         for one in out.get("protocols", [out]):
             print(table(one))
     if x.out:
@@ -248,6 +274,9 @@ def build_parser():
     p.add_argument("--friction", default=None,
                    help="sliding friction of hand and objects, comma-separated for a sweep, e.g. 0.3,0.5,0.7,1.0 "
                         "(evaluate.friction; default: as built, 1.0, or the protocol's)")
+    p.add_argument("--grasps", default=None,
+                   help="score this grasp file (.npz, hgc.eval.grasp_file: any method's grasps on these scenes, e.g. "
+                        "another run's --out .npz or hgc predict --from-view's grasps.npz) instead of running --method")
     p.add_argument("--clearing", action="store_true",
                    help="the sequential clearing mode (evaluate.clearing_*) instead of the per-view protocol")
     p.add_argument("--out", default=None, help="write the results as JSON here (grasp triples beside it, .npz)")

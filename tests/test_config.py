@@ -104,7 +104,7 @@ def test_configs_are_typed_models_with_the_same_errors():
 
     cfg = load_config(None, ["scenes.layout=structured"])
     assert Config.model_validate_json(cfg.model_dump_json()) == cfg and hash(cfg) == hash(cfg.replace())
-    with pytest.raises(ConfigError, match=r"^objects.num_objects: must be >= 0"):
+    with pytest.raises(ConfigError, match=r"^objects.num_objects: input should be greater than or equal to 0, got -1"):
         ObjectsConfig(num_objects=-1)
     with pytest.raises(ConfigError, match=r"^scenes.pile_extent: must be >= 0.05 m"):
         cfg.scenes.replace(pile_extent=0.9)
@@ -114,3 +114,20 @@ def test_configs_are_typed_models_with_the_same_errors():
     assert schema["ObjectsConfig"]["properties"]["decomposition"]["enum"] == ["coacd", "vhacd", "hull"]
     pair = schema["ScenesConfig"]["properties"]["camera_distance"]
     assert pair["minItems"] == pair["maxItems"] == 2 and schema["RunConfig"]["additionalProperties"] is False
+
+
+def test_every_setting_is_described_where_it_is_declared():
+    """Every field of every section (whatever sections Config has) carries its meaning in its
+    ``Field(description=...)``, and ``hgc settings SECTION`` prints each name with it."""
+    from flows.hgc_command import settings_lines
+    from hgc.config import Config
+
+    for section, field in Config.model_fields.items():
+        fields = field.annotation.model_fields
+        assert fields, section
+        undescribed = [key for key, info in fields.items() if not (info.description or "").strip()]
+        assert not undescribed, f"{section}: no description for {', '.join(undescribed)}"
+        printed = settings_lines([section])
+        for key, info in fields.items():
+            assert any(f"{section}.{key} = " in line and info.description in line for line in printed), \
+                f"hgc settings {section}: {section}.{key} is not printed with its description"

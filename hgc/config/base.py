@@ -71,6 +71,7 @@ def _config_error(e: ValidationError, model: type, prefix: str) -> ConfigError:
         return ConfigError(f"{key}: unknown setting; known in {where}: {', '.join(sorted(model.model_fields))}")
     if err["type"] in ("too_long", "too_short"):
         n = ctx.get("max_length") if err["type"] == "too_long" else ctx.get("min_length")
-        return ConfigError(f"{key}: expected {n} values, got {ctx.get('actual_length')}")
+        bound = "" if err["type"] == "too_long" else "at least "
+        return ConfigError(f"{key}: expected {bound}{n} values, got {ctx.get('actual_length')}")
     msg = err["msg"]
     return ConfigError(f"{key}: {msg[:1].lower()}{msg[1:]}, got {err['input']!r}")

@@ -1,10 +1,13 @@
-"""The grasps section: single-object candidates and their MuJoCo trials."""
+"""The grasps section: single-object candidates and their MuJoCo trials.
+
+Every setting carries its meaning and range (``hgc settings grasps`` prints them).
+"""
 
 from __future__ import annotations
 
 from typing import Self
 
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from hgc.config.base import _require, _Section
 
@@ -12,25 +15,22 @@ from hgc.config.base import _require, _Section
 class GraspsConfig(_Section):
     """Single-object grasp synthesis (candidates and MuJoCo trials)."""
 
-    points_per_object: int = 256  # surface points per object, evenly spaced (paper: 512, conf/paper.yaml)
-    # m: how far beyond the surface point, into the object, the type's closing point would go; the
-    # guarded approach (hgc.sim.execution) stops earlier where the hand is blocked
-    depths: tuple[float, ...] = (0.03, 0.05, 0.07)
-    angles: int = 6  # in-plane angles evenly spread over [-pi, pi) (conf/paper.yaml: 8)
-    types: tuple[int, ...] = (0, 1, 2, 3, 4)  # grasp-type indices to try
-    # simulate at most this many (seeded, even over types) of ~23k candidates, after the FCL
-    # pre-filter (~9 min for the default 36 objects); 0 = all (conf/paper.yaml)
-    max_trials_per_object: int = 800
-    trials_per_chunk: int = 500  # trials per stored part (the unit lost if a run is killed)
+    points_per_object: int = Field(256, ge=1, description="surface points per object, evenly spaced (paper: 512, "
+                                   "conf/paper.yaml)")
+    depths: tuple[float, ...] = Field(
+        (0.03, 0.05, 0.07), min_length=1, description="m, each within +-0.1: how far beyond the surface point, into "
+        "the object, the type's closing point would go; the guarded approach (hgc.sim.execution) stops earlier "
+        "where the hand is blocked")
+    angles: int = Field(6, ge=1, description="in-plane angles evenly spread over [-pi, pi) (conf/paper.yaml: 8)")
+    types: tuple[int, ...] = Field((0, 1, 2, 3, 4), min_length=1, description="grasp-type indices to try, each in "
+                                   "0..4 (the hand's type order)")
+    max_trials_per_object: int = Field(
+        800, ge=0, description="simulate at most this many (seeded, even over types) of ~23k candidates, after the "
+        "FCL pre-filter (~9 min for the default 36 objects); 0 = all (conf/paper.yaml)")
+    trials_per_chunk: int = Field(500, ge=1, description="trials per stored part (the unit lost if a run is killed)")
 
     @model_validator(mode="after")
     def _check(self) -> Self:
-        _require(self.points_per_object >= 1, "grasps.points_per_object", "must be >= 1")
-        _require(len(self.depths) >= 1, "grasps.depths", "must hold at least one depth")
         _require(all(abs(d) <= 0.1 for d in self.depths), "grasps.depths", "each depth must be within +-0.1 m")
-        _require(self.max_trials_per_object >= 0, "grasps.max_trials_per_object", "must be >= 0 (0 = all)")
-        _require(self.trials_per_chunk >= 1, "grasps.trials_per_chunk", "must be >= 1")
-        _require(self.angles >= 1, "grasps.angles", "must be >= 1")
-        _require(len(self.types) >= 1 and all(0 <= t <= 4 for t in self.types), "grasps.types",
-                 "must list type indices in 0..4")
+        _require(all(0 <= t <= 4 for t in self.types), "grasps.types", "must list type indices in 0..4")
         return self

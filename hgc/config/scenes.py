@@ -1,10 +1,13 @@
-"""The scenes section: drops, cameras, views and labels of the cluttered scenes."""
+"""The scenes section: drops, cameras, views and labels of the cluttered scenes.
+
+Every setting carries its meaning and range (``hgc settings scenes`` prints them).
+"""
 
 from __future__ import annotations
 
 from typing import Literal, Self
 
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from hgc.config.base import _require, _Section
 
@@ -12,60 +15,93 @@ from hgc.config.base import _require, _Section
 class ScenesConfig(_Section):
     """Cluttered scenes: drop, depth views, point-wise labels (paper, section IV-B)."""
 
-    train_scenes: int = 40  # scenes from the train split of the library
-    test_scenes: int = 10  # scenes from the test (novel) split, for evaluation
-    scenes_per_batch: int = 5  # scenes per task and per stored shard (the unit lost if killed)
-    objects_per_scene: int = 10
-    layout: Literal["dense", "structured"] = "dense"  # a touching pile, or objects resting apart
-    table_half_extent: float = 0.4  # m, half side of the square table top
-    # The objects' region: a square on the table around the region centre (hgc/sim/drop.py).
-    pile_extent: float = 0.3  # m, side of the square the dense layout piles objects in (walls while dropping)
-    spread_extent: float = 0.45  # m, side of the square the structured layout spreads objects over
-    region_jitter: float = 0.0  # m, region centre drawn uniformly within +-this of the table centre in x and y
-    # Views are cropped (x, y) to the layout's region grown by crop_margin on each side, at most
-    # crop_extent wide (paper: the robot sees 45 x 45 cm): dense 35 cm, structured 45 cm by default.
-    crop_extent: float = 0.45  # m, largest side of the crop square around the region centre
-    crop_margin: float = 0.025  # m beyond the region's edge (a large value: always crop_extent)
-    drop_height: tuple[float, float] = (0.1, 0.35)  # m above the table, dense layout
-    max_settle_time: float = 8.0  # simulated s (all phases of a drop) before a draw counts as not settled
-    # m/s and rad/s: every object's mean speeds over each 50 ms check below both for 0.2 s = at rest
-    settle_speed: float = 0.05
-    max_resamples: int = 5  # new draws for a scene that leaves the table or does not settle
-    num_views: int = 4
-    width: int = 640  # px
-    height: int = 480  # px
-    fovy: float = 45.0  # deg, vertical field of view
-    camera_distance: tuple[float, float] = (0.7, 1.0)  # m from the look-at point (the region centre)
-    camera_elevation: tuple[float, float] = (35.0, 75.0)  # deg above the table plane
-    depth_noise: float = 0.001  # m, std of Gaussian depth noise (0 = exact depth), with sensor gaussian
-    # How the depth images are corrupted: gaussian (depth_noise everywhere) or structured_light (a real
-    # sensor's: noise growing with distance, shadows and flying pixels at edges, dark objects' holes;
-    # hgc.sim.sensor_noise, where the figures and their sources are).
-    sensor: Literal["gaussian", "structured_light"] = "gaussian"
-    # The depth pre-processing a robot runs before it makes a cloud, in the views and in hgc predict:
-    # none, or edges (every pixel on a depth edge dropped: the flying pixels go;
-    # hgc.geometry.depth_cloud.drop_edge_pixels).
-    depth_filter: Literal["none", "edges"] = "none"
-    renderer: Literal["auto", "gl", "raycast"] = "auto"  # auto: OpenGL if it works, else ray casting
-    points_per_view: int = 20000
-    workspace: float = 0.5  # m, half side of the crop cube around the table centre (paper: 1 m cube)
-    label_radius: float = 0.005  # m, KD-tree radius for broadcasting labels (paper: 5 mm)
-    table_negative_rate: float = 0.05  # share of table points sampled as labelled negatives (paper: 0.05)
-    # Labels come from grasps executed in each settled scene (hgc.labels.scene_grasps):
-    trials_per_object: int = 80  # executions per scene object, shared evenly over grasp types
-    max_approach_tilt: float = 90.0  # deg from straight down: steepest approach of new in-scene candidates
-    # Perturbed re-executions of every verified label (hgc.labels.robustness): its score becomes
-    # the share of its executions that lifted. 0 = none (score = the lift share of its one execution).
-    robustness_trials: int = 0
-    # How cheaply each label execution is simulated (hgc.sim.execution_settings): fast ends the
-    # close at a looser stall and the lift once its outcome is decided; reference runs every
-    # phase to its end (benchmarks/scene_executions.py measures both on the same executions).
-    execution: Literal["fast", "reference"] = "fast"
-    # How the hand squeezes and the arm lifts in each label execution (hgc.sim.arm): smooth (the
-    # squeeze settled at the force limit, then a minimum-jerk rise: what a real arm runs) or
-    # staircase (0.15 rad past the stall, the wrist target stepped every 20 ms: labels before it).
-    # The evaluation's approach mode runs smooth, approach_staircase the other.
-    arm: Literal["smooth", "staircase"] = "smooth"
+    # how many, and where the stored shards are cut
+    train_scenes: int = Field(40, ge=0, description="scenes dropped from the train split of the object library")
+    test_scenes: int = Field(10, ge=0, description="scenes from the test (novel) split, for the evaluation")
+    scenes_per_batch: int = Field(5, ge=1, description="scenes per task and per stored shard (the unit lost if a "
+                                  "run is killed)")
+
+    # the drop (hgc.sim.drop)
+    objects_per_scene: int = Field(10, ge=1, le=30, description="objects dropped into each scene")
+    layout: Literal["dense", "structured"] = Field(
+        "dense", description="how the objects lie: dense (dropped into a walled bin of side pile_extent: a "
+        "touching pile, objects leaning on and occluding each other) or structured (each settled alone, then "
+        "moved apart over a square of side spread_extent)")
+    table_half_extent: float = Field(0.4, gt=0.1, description="m, half side of the square table top")
+    pile_extent: float = Field(
+        0.3, description="m, side of the square the dense layout piles objects in (walls while dropping); at least "
+        "0.05 and at most 2 * (table_half_extent - region_jitter)")
+    spread_extent: float = Field(
+        0.45, description="m, side of the square the structured layout spreads objects over; at least 0.05 and at "
+        "most 2 * (table_half_extent - region_jitter)")
+    region_jitter: float = Field(0.0, ge=0.0, description="m, the objects' region centre is drawn uniformly within "
+                                 "+-this of the table centre in x and y")
+    crop_extent: float = Field(
+        0.45, gt=0.0, description="m, largest side of the views' crop square around the region centre (paper: the "
+        "robot sees 45 x 45 cm); by default dense crops 35 cm, structured 45 cm")
+    crop_margin: float = Field(0.025, ge=0.0, description="m, how far the views' crop reaches beyond the region's "
+                               "edge on each side, up to crop_extent (a large value: always crop_extent)")
+    drop_height: tuple[float, float] = Field(
+        (0.1, 0.35), description="m above the table, [low, high] with 0 < low < high: each dense-layout object "
+        "starts at least a height drawn uniformly in it (stacked so that bounding spheres do not overlap)")
+    max_settle_time: float = Field(8.0, gt=0.0, description="s of simulated time (all phases of a drop) before a "
+                                   "draw counts as not settled")
+    settle_speed: float = Field(
+        0.05, gt=0.0, description="m/s and rad/s: a draw is at rest when every object's mean linear and angular "
+        "speeds over each 50 ms check stay below it for 0.2 s")
+    max_resamples: int = Field(5, description="new draws for a scene that leaves the table, goes unstable or does "
+                               "not settle, before the scene fails")
+
+    # the cameras and depth images (hgc.sim.camera, hgc.labels.views)
+    num_views: int = Field(4, ge=1, description="depth views rendered per scene")
+    width: int = Field(640, ge=16, description="px, depth image width")
+    height: int = Field(480, ge=16, description="px, depth image height")
+    fovy: float = Field(45.0, gt=1.0, lt=150.0, description="deg, the camera's vertical field of view")
+    camera_distance: tuple[float, float] = Field(
+        (0.7, 1.0), description="m from the look-at point (the region centre), [near, far] with 0 < near <= far: "
+        "each view's drawn uniformly in it")
+    camera_elevation: tuple[float, float] = Field(
+        (35.0, 75.0), description="deg above the table plane, [low, high] within (0, 90]: each view's drawn "
+        "uniformly in it, the azimuth over the full circle")
+    depth_noise: float = Field(0.001, ge=0.0, description="m, std of Gaussian depth noise with sensor gaussian "
+                               "(0 = exact depth)")
+    sensor: Literal["gaussian", "structured_light"] = Field(
+        "gaussian", description="how the depth images are corrupted: gaussian (depth_noise everywhere) or "
+        "structured_light (a real sensor's: noise growing with distance, shadows and flying pixels at edges, holes "
+        "on dark objects; hgc.sim.sensor_noise, where the figures and their sources are)")
+    depth_filter: Literal["none", "edges"] = Field(
+        "none", description="the depth pre-processing a robot runs before it makes a cloud, in the views and in "
+        "hgc predict: none, or edges (every pixel on a depth edge dropped, so the flying pixels go; "
+        "hgc.geometry.depth_cloud.drop_edge_pixels)")
+    renderer: Literal["auto", "gl", "raycast"] = Field(
+        "auto", description="how depth is rendered: gl (MuJoCo's offscreen OpenGL), raycast (one ray per pixel, no "
+        "GL) or auto (OpenGL if it works, else ray casting, with one warning)")
+    points_per_view: int = Field(20000, ge=1, description="points sampled from each view's cropped cloud (repeated "
+                                 "where it has fewer)")
+    workspace: float = Field(0.5, gt=0.0, description="m, half side of the crop cube around the table centre "
+                             "(paper: 1 m cube)")
+
+    # the labels (hgc.labels)
+    label_radius: float = Field(0.005, gt=0.0, description="m, KD-tree radius within which a grasp's label is "
+                                "broadcast to cloud points (paper: 5 mm)")
+    table_negative_rate: float = Field(0.05, ge=0.0, le=1.0, description="share of table points sampled as "
+                                       "labelled negatives (paper: 0.05)")
+    trials_per_object: int = Field(80, ge=1, description="grasp executions per scene object that make its labels, "
+                                   "shared evenly over grasp types (hgc.labels.scene_grasps)")
+    max_approach_tilt: float = Field(90.0, gt=0.0, le=90.0, description="deg from straight down: steepest approach "
+                                     "of new in-scene candidates (90: side grasps of standing objects included)")
+    robustness_trials: int = Field(
+        0, ge=0, le=32, description="perturbed re-executions of every verified label (hgc.labels.robustness), its "
+        "score the share of its executions that lifted; 0 = none (score = its one execution's lift)")
+    execution: Literal["fast", "reference"] = Field(
+        "fast", description="how cheaply each label execution is simulated (hgc.sim.execution_settings): fast (the "
+        "close ends at a looser stall, the lift once its outcome is decided) or reference (every phase to its end; "
+        "benchmarks/scene_executions.py measures both on the same executions)")
+    arm: Literal["smooth", "staircase"] = Field(
+        "smooth", description="how the hand squeezes and the arm lifts in each label execution (hgc.sim.arm): "
+        "smooth (the squeeze settled at the force limit, then a minimum-jerk rise, what a real arm runs) or "
+        "staircase (0.15 rad past the stall, the wrist target stepped every 20 ms: the labels before smooth); "
+        "evaluate.mode approach runs smooth, approach_staircase the other")
 
     def num_scenes(self, split: str) -> int:
         """Scenes of ``split`` ("train" or "test")."""
@@ -77,35 +113,14 @@ class ScenesConfig(_Section):
 
     @model_validator(mode="after")
     def _check(self) -> Self:
-        _require(self.train_scenes >= 0, "scenes.train_scenes", "must be >= 0")
-        _require(self.test_scenes >= 0, "scenes.test_scenes", "must be >= 0")
-        _require(self.scenes_per_batch >= 1, "scenes.scenes_per_batch", "must be >= 1")
-        _require(1 <= self.objects_per_scene <= 30, "scenes.objects_per_scene", "must be in [1, 30]")
-        _require(self.table_half_extent > 0.1, "scenes.table_half_extent", "must be > 0.1 m")
         for key in ("pile_extent", "spread_extent"):
             _require(0.05 <= getattr(self, key) <= 2 * (self.table_half_extent - self.region_jitter),
                      f"scenes.{key}", "must be >= 0.05 m and fit on the table: <= 2 * (scenes.table_half_extent - "
                      "scenes.region_jitter)")
-        _require(self.region_jitter >= 0, "scenes.region_jitter", "must be >= 0")
-        _require(self.crop_extent > 0, "scenes.crop_extent", "must be > 0")
-        _require(self.crop_margin >= 0, "scenes.crop_margin", "must be >= 0")
         _require(0 < self.drop_height[0] < self.drop_height[1], "scenes.drop_height",
                  "must be [low, high] with 0 < low < high")
-        _require(self.max_settle_time > 0, "scenes.max_settle_time", "must be > 0")
-        _require(self.settle_speed > 0, "scenes.settle_speed", "must be > 0")
-        _require(self.num_views >= 1, "scenes.num_views", "must be >= 1")
-        _require(self.width >= 16 and self.height >= 16, "scenes.width", "image must be at least 16x16 px")
-        _require(1.0 < self.fovy < 150.0, "scenes.fovy", "must be in (1, 150) degrees")
         _require(0 < self.camera_distance[0] <= self.camera_distance[1], "scenes.camera_distance",
                  "must be [near, far] with 0 < near <= far")
         _require(0 < self.camera_elevation[0] <= self.camera_elevation[1] <= 90, "scenes.camera_elevation",
                  "must be [low, high] degrees within (0, 90]")
-        _require(self.depth_noise >= 0, "scenes.depth_noise", "must be >= 0")
-        _require(self.points_per_view >= 1, "scenes.points_per_view", "must be >= 1")
-        _require(self.workspace > 0, "scenes.workspace", "must be > 0")
-        _require(self.label_radius > 0, "scenes.label_radius", "must be > 0")
-        _require(0 <= self.table_negative_rate <= 1, "scenes.table_negative_rate", "must be in [0, 1]")
-        _require(self.trials_per_object >= 1, "scenes.trials_per_object", "must be >= 1")
-        _require(0 < self.max_approach_tilt <= 90, "scenes.max_approach_tilt", "must be in (0, 90] degrees")
-        _require(0 <= self.robustness_trials <= 32, "scenes.robustness_trials", "must be in [0, 32]")
         return self

@@ -14,7 +14,7 @@ Ours, per executed attempt:
 
 Wrist poses are in the target object's frame (origin at its centre of mass), as a
 single-object benchmark replays them; ``object_pose`` (object -> world) puts them back in
-the scene. One ``.npz`` per evaluation, beside its JSON.
+the scene. The grasp file (``hgc.eval.grasp_file``) holds these rows beside its own.
 """
 
 from __future__ import annotations
@@ -68,28 +68,3 @@ def write_triples(path: str | Path, hand: Hand, palms: np.ndarray, hand_joints: 
         np.savez_compressed(tmp, **triples, object_pose=np.asarray(object_pose), type=np.asarray(types),
                             joint_names=np.array(hand.joint_names, dtype=str), **arrays)
     return Path(path)
-
-
-def export_attempts(path: str | Path, hand: Hand, attempts: list) -> Path:
-    """Write the triples of evaluation attempts (``hgc.eval.protocol.Attempt``) to ``path`` (.npz).
-
-    Also stored per grasp: object_id, object_index (the target's index in its view's
-    ``objects``), view_id, type, score, success, outcome, lift (m), and as executed, for a
-    replay to send exactly the same grasp (``hgc.viz.replay``): palm_pose (4, 4) palm -> world
-    and joints (20,) rad as proposed; and the joint names.
-    """
-    path = Path(path)
-    k = len(attempts)
-    poses = np.stack([a.palm_pose for a in attempts]) if k else np.zeros((0, 4, 4))
-    joints = np.stack([a.joints for a in attempts]) if k else np.zeros((0, len(hand.joint_names)))
-    types = np.array([a.type for a in attempts], dtype=np.int64)
-    obj = np.stack([a.object_pose for a in attempts]) if k else np.zeros((0, 4, 4))
-    return write_triples(path, hand, poses, joints, types, obj,
-                         object_id=np.array([a.object_id for a in attempts], dtype=str),
-                         view_id=np.array([a.view_id for a in attempts], dtype=str),
-                         success=np.array([a.success for a in attempts], dtype=bool),
-                         outcome=np.array([a.outcome for a in attempts], dtype=str),
-                         object_index=np.array([a.object_index for a in attempts], dtype=np.int64),
-                         score=np.array([a.score for a in attempts], dtype=float),
-                         lift=np.array([a.lift for a in attempts], dtype=float),
-                         palm_pose=poses, joints=joints)

@@ -1,12 +1,11 @@
-"""Evaluation in MuJoCo: grasps chosen per view, executed in the settled scene, counted.
+"""Evaluation in MuJoCo: the grasps a method sent on each view, executed in the settled scene, counted.
 
-Per view of a stored split (``hgc.io.SceneStore``): a method proposes ranked grasps; each
-grasp belongs to the scene object under its cloud point (the view's ``object_index``, the
-simulated segmentation; or, with ``segment``, the cluster found from the cloud alone, the
-grasp then sent to the object under its point); the best ``per_object`` grasps of every
-object (or cluster) are executed from the resting scene by the data stages' one execution (``SceneGraspWorld.execute``:
-pre-grasp, guarded approach along the approach axis, a collision on the way fails, close,
-squeeze, lift 20 cm). Success: the object rose over 20 cm and stays in the hand.
+A method's grasps arrive already chosen (``hgc.selection.proposals``: the best ``per_object``
+of every object or cluster, each addressed to a scene object; or a grasp file,
+``hgc.eval.grasp_file``); this module never asks a model anything. Each grasp is executed from
+the resting scene by the data stages' one execution (``SceneGraspWorld.execute``: pre-grasp,
+guarded approach along the approach axis, a collision on the way fails, close, squeeze, lift
+20 cm). Success: the object rose over 20 cm and stays in the hand.
 
 - success rate (SR) = successful attempts / attempts;
 - completion rate (CR) = (view, object) pairs with a successful attempt / (view, object)
@@ -40,7 +39,6 @@ objects' geoms under any mode (a friction sweep: ``python -m flows.evaluate --fr
 from __future__ import annotations
 
 import dataclasses
-import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -52,10 +50,9 @@ from hgc.eval.dexgraspbench import dexgraspbench_execute
 from hgc.eval.grasp_metrics import interpenetration_cm3, stall_figures
 from hgc.eval.intervals import wilson_interval
 from hgc.eval.physics import PLACED_MODES, check_mode, protocol_physics
-from hgc.geometry.segmentation import segmentation_agreement
 from hgc.hand import Hand
 from hgc.objects import ObjectLibrary
-from hgc.selection.top_k import PER_OBJECT, pick_per_object
+from hgc.selection.proposals import Proposals
 from hgc.sim.execution_settings import REFERENCE, ExecutionSettings
 from hgc.sim.scene_grasp import LIFT_SUCCESS, SceneGraspWorld
 
@@ -80,7 +77,7 @@ class Attempt:
 
 @dataclass
 class ViewsResult:
-    """What :func:`evaluate_views` measured: every attempt, the (view, object) pairs seen, the
+    """What :func:`score_views` measured: every attempt, the (view, object) pairs seen, the
     method's seconds per view, the scenes, the protocol; with clusters, their agreement counts."""
 
     attempts: list[Attempt]
@@ -90,19 +87,6 @@ class ViewsResult:
     mode: str = "approach"
     friction: float | None = None
     segmentation: dict | None = None
-
-
-def target_of(truth: np.ndarray, clusters: np.ndarray, point: int) -> int:
-    """The scene object a grasp chosen for a cluster is sent to: the object under its cloud point,
-    or, for a point of the table that fell into the cluster, the object most of the cluster's
-    points lie on; -1 when the cluster holds no object point at all.
-
-    Args: truth: (N,) int the view's stored segmentation (-1 = table). clusters: (N,) int (-1 = none).
-    """
-    if truth[point] >= 0:
-        return int(truth[point])
-    mine = truth[(clusters == clusters[point]) & (truth >= 0)]
-    return int(np.bincount(mine).argmax()) if len(mine) else -1
 
 
 def _measure_into(figures: dict, world: SceneGraspWorld, record) -> Callable:
@@ -121,37 +105,35 @@ def _both(first: Callable, second: Callable | None) -> Callable:
     return call
 
 
-def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: Callable, table_half_extent: float,
-                   per_object: int = PER_OBJECT, mode: str = "approach", friction: float | None = None,
-                   log: Callable[[str], None] | None = None, observe: Callable | None = None,
-                   segment: Callable[[np.ndarray], np.ndarray] | None = None,
-                   settings: ExecutionSettings = REFERENCE) -> ViewsResult:
-    """Run the protocol on the store's views ``indices``.
+def score_views(store, proposals: Proposals, hand: Hand, library: ObjectLibrary, table_half_extent: float,
+                mode: str = "approach", friction: float | None = None, log: Callable[[str], None] | None = None,
+                observe: Callable | None = None, settings: ExecutionSettings = REFERENCE) -> ViewsResult:
+    """Execute the grasps of ``proposals`` in their views' resting scenes and count them; no model
+    is asked anything here (the grasps were chosen before: ``hgc.selection.proposals``, or read
+    from a grasp file: ``hgc.eval.grasp_file``).
 
     Args:
-        propose: view -> GraspSet (ranked); the time it takes is the method's time per view.
+        store: the ``SceneStore`` holding every view of ``proposals.views``.
         mode: one of :data:`MODES` (the protocol). friction: the sliding friction of the hand's
             and the objects' geoms (None: as built, or the protocol's).
         observe: optional ``observe(world, view, object_index)`` called before each attempt; it
             returns ``(on_stall, on_lift)`` callbacks for ``SceneGraspWorld.execute`` (either
             may be None), to trace the attempt (``hgc.eval.drop_causes``). They see the simulation;
             they never change which grasps are sent.
-        segment: optional ``points (N, 3) -> (N,) int`` clusters (``hgc.geometry.segmentation``,
-            ``evaluate.segmentation`` clusters): the method sees the view with these as its
-            ``object_index``, the best ``per_object`` grasps of every cluster are executed, each
-            sent to the object under its point (:func:`target_of`; none: a failed attempt,
-            outcome ``no_object``). Its time counts as the method's.
         settings: how cheaply each execution is simulated (``hgc.sim.execution_settings``):
             the evaluation keeps the reference; training data may use the label stage's.
-    Returns: a :class:`ViewsResult` (``segmentation``: summed ``segmentation_agreement`` counts,
-        with ``segment``).
+    Returns: a :class:`ViewsResult` (the method's time per view and segmentation counts as proposed).
+    Raises: KeyError naming a view of ``proposals`` that ``store`` does not hold.
     """
     check_mode(mode)
+    position = {vid: i for i, vid in enumerate(store.metadata()["view_id"].to_pylist())}
     attempts: list[Attempt] = []
-    propose_s, pairs, scenes, agreement = [], 0, set(), Counter()
+    pairs, scenes = 0, set()
     world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)
-    for n, i in enumerate(indices):
-        v = store.view(int(i))
+    for n, view_id in enumerate(proposals.views.tolist()):
+        if view_id not in position:
+            raise KeyError(f"view {view_id}: not in the scenes at {store.root}")
+        v = store.view(position[view_id])
         if v.scene_id != world_scene:
             records = [library.get(oid) for oid, _ in v.objects]
             world = SceneGraspWorld(hand, records, np.stack([p for _, p in v.objects]), table_half_extent,
@@ -161,21 +143,13 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
             world_scene = v.scene_id
         scenes.add(v.scene_id)
         pairs += len(v.objects)
-        t0 = time.perf_counter()
-        seen = v if segment is None else dataclasses.replace(v, object_index=segment(v.points))
-        grasps = propose(seen)
-        propose_s.append(time.perf_counter() - t0)
-        if segment is not None:
-            agreement.update(segmentation_agreement(seen.object_index, v.object_index))
-        poses = grasps.palm_poses()
-        for chosen, k in pick_per_object(grasps, seen.object_index, per_object):
-            o = chosen if segment is None else target_of(v.object_index, seen.object_index,
-                                                          int(grasps.point_indices[k]))
+        for k in proposals.of_view(view_id).tolist():
+            o, kind = int(proposals.object_index[k]), int(proposals.type[k])
+            pose, joints = proposals.palm_pose[k], proposals.joints[k]
             if o < 0:  # a cluster of table points only: the hand lifts nothing
-                attempts.append(Attempt(view_id=v.view_id, object_index=-1, object_id="", type=int(grasps.types[k]),
-                                        score=float(grasps.scores[k]), success=False, outcome="no_object", lift=0.0,
-                                        palm_pose=poses[k].copy(), joints=np.asarray(grasps.joints[k]).copy(),
-                                        object_pose=np.eye(4)))
+                attempts.append(Attempt(view_id=v.view_id, object_index=-1, object_id="", type=kind,
+                                        score=float(proposals.score[k]), success=False, outcome="no_object", lift=0.0,
+                                        palm_pose=pose.copy(), joints=joints.copy(), object_pose=np.eye(4)))
                 continue
             record = records[o]
             stall: dict = {}
@@ -183,19 +157,19 @@ def evaluate_views(store, indices, hand: Hand, library: ObjectLibrary, propose: 
             if observe is not None:
                 extra_stall, on_lift = observe(world, v, o)
                 on_stall = _both(on_stall, extra_stall)
-            r = execute(world, d, mode, poses[k], int(grasps.types[k]), o, grasps.joints[k], on_stall, on_lift)
-            vol = interpenetration_cm3(hand, poses[k], grasps.joints[k], record, v.objects[o][1])
-            attempts.append(Attempt(view_id=v.view_id, object_index=o, object_id=v.objects[o][0],
-                                    type=int(grasps.types[k]), score=float(grasps.scores[k]), success=bool(r.success),
-                                    outcome=r.outcome, lift=float(r.lift), interpenetration_cm3=vol,
+            r = execute(world, d, mode, pose, kind, o, joints, on_stall, on_lift)
+            vol = interpenetration_cm3(hand, pose, joints, record, v.objects[o][1])
+            attempts.append(Attempt(view_id=v.view_id, object_index=o, object_id=v.objects[o][0], type=kind,
+                                    score=float(proposals.score[k]), success=bool(r.success), outcome=r.outcome,
+                                    lift=float(r.lift), interpenetration_cm3=vol,
                                     penetration_mm=stall.get("penetration_mm"), epsilon=stall.get("epsilon"),
-                                    palm_pose=poses[k].copy(), joints=np.asarray(grasps.joints[k]).copy(),
+                                    palm_pose=pose.copy(), joints=joints.copy(),
                                     object_pose=np.asarray(v.objects[o][1])))
         if log:
             done = [a for a in attempts if a.view_id == v.view_id]
-            log(f"[{n + 1}/{len(indices)}] {v.view_id}: {sum(a.success for a in done)}/{len(done)} lifted")
-    return ViewsResult(attempts, pairs, propose_s, len(scenes), mode, friction,
-                       dict(agreement) if segment is not None else None)
+            log(f"[{n + 1}/{len(proposals.views)}] {v.view_id}: {sum(a.success for a in done)}/{len(done)} lifted")
+    return ViewsResult(attempts, pairs, [float(s) for s in proposals.propose_s], len(scenes), mode, friction,
+                       proposals.segmentation)
 
 
 def execute(world: SceneGraspWorld, d: mujoco.MjData, mode: str, palm_pose: np.ndarray, type_index: int, target: int,

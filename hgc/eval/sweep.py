@@ -1,5 +1,4 @@
-"""Several protocols (mode x friction) judging the same grasps: each view's grasps are proposed
-once, in the first protocol, and every later one executes the same ones."""
+"""Several protocols (mode x friction) judging the same grasps: one grasp file, scored by each."""
 
 from __future__ import annotations
 
@@ -29,14 +28,3 @@ def protocols_of(cfg: Config, modes: str | None = None, frictions: str | None = 
 
 def protocol_name(mode: str, friction: float | None) -> str:
     return mode if friction is None else f"{mode}, friction {friction:g}"
-
-
-def memoized(propose):
-    """``propose`` asked once per view (by view id): later protocols judge the same grasps."""
-    seen: dict[str, object] = {}
-
-    def once(view):
-        if view.view_id not in seen:
-            seen[view.view_id] = propose(view)
-        return seen[view.view_id]
-    return once

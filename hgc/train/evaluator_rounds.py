@@ -20,7 +20,8 @@ from collections import defaultdict
 
 import numpy as np
 
-from hgc.eval.protocol import evaluate_views
+from hgc.eval.protocol import score_views
+from hgc.selection.proposals import propose_views
 from hgc.train.evaluator_data import ExecutionSamples, grasp_samples
 
 
@@ -57,11 +58,11 @@ def run_round(store, indices: list[int], hand, library, select, explore, cfg, se
     (``explore``) on the views ``indices``; returns their samples (crops of ``crop_factor`` x
     ``evaluator.num_points`` points, as the training set's) and the round's figures."""
     ev = cfg.evaluate
-    picked = evaluate_views(store, indices, hand, library, select, cfg.scenes.table_half_extent,
-                            per_object=ev.per_object, mode=ev.mode, friction=ev.friction, log=log).attempts
-    explored = evaluate_views(store, indices, hand, library, explore, cfg.scenes.table_half_extent,
-                              per_object=cfg.evaluator.explore_per_object, mode=ev.mode,
-                              friction=ev.friction).attempts if cfg.evaluator.explore_per_object else []
+    picked = score_views(store, propose_views(store, indices, select, ev.per_object), hand, library,
+                         cfg.scenes.table_half_extent, mode=ev.mode, friction=ev.friction, log=log).attempts
+    explored = score_views(store, propose_views(store, indices, explore, cfg.evaluator.explore_per_object), hand,
+                           library, cfg.scenes.table_half_extent, mode=ev.mode,
+                           friction=ev.friction).attempts if cfg.evaluator.explore_per_object else []
     samples = attempts_to_samples(store, indices, picked + explored, cfg.evaluator.num_points * crop_factor, seed)
     figures = {"picked": len(picked), "picked_lifted": int(sum(a.success for a in picked)),
                "explored": len(explored), "explored_lifted": int(sum(a.success for a in explored)),

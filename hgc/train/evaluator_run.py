@@ -129,11 +129,12 @@ def exploration(cfg: Config, hand):
 
 def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[str, float]:
     """The selection's SR / CR on the held-out train scenes, executed."""
-    from hgc.eval.protocol import evaluate_views, summarize
+    from hgc.eval.protocol import score_views, summarize
+    from hgc.selection.proposals import propose_views
 
     ev = cfg.evaluate
-    result = evaluate_views(store, indices, hand, library, select, cfg.scenes.table_half_extent,
-                            per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
+    result = score_views(store, propose_views(store, indices, select, ev.per_object), hand, library,
+                         cfg.scenes.table_half_extent, mode=ev.mode, friction=ev.friction)
     s = summarize("evaluator", result, hand.type_names)
     return {"val/sim/success_rate": s["success_rate"], "val/sim/completion_rate": s["completion_rate"],
             "val/sim/attempts": float(s["attempts"])}

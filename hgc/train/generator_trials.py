@@ -149,14 +149,15 @@ def generator_rows(store, indices, attempts, hand, library, cfg) -> list[dict]:
 def execute_generator_batch(store, batch: int, hand, library, propose, cfg, log=None) -> tuple[pa.Table, dict]:
     """Execute ``propose``'s candidates (:func:`generator_method`) on the views of one batch of
     training scenes, with their re-executions; returns the rows and the batch's figures."""
-    from hgc.eval.protocol import evaluate_views
+    from hgc.eval.protocol import score_views
+    from hgc.selection.proposals import propose_views
 
     ec = cfg.evaluator
     indices = batch_views(store, batch, ec.generator_views)
     t0 = time.perf_counter()
-    result = evaluate_views(store, indices, hand, library, propose, cfg.scenes.table_half_extent,
-                            per_object=ec.generator_per_object, mode="approach", log=log,
-                            settings=execution_settings(cfg.scenes.execution))
+    proposals = propose_views(store, indices, propose, ec.generator_per_object)
+    result = score_views(store, proposals, hand, library, cfg.scenes.table_half_extent, mode="approach", log=log,
+                         settings=execution_settings(cfg.scenes.execution))
     table = pa.Table.from_pylist(generator_rows(store, indices, result.attempts, hand, library, cfg),
                                  schema=GENERATOR_TRIAL_SCHEMA)
     col = {c: table[c].to_numpy(zero_copy_only=False) for c in ("success", "origin", "soft_trials", "soft_lifted")}

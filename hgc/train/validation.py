@@ -65,11 +65,12 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
 
     Returns: {"success_rate", "success_rate_ci_low", "completion_rate", "attempts"}.
     """
-    from hgc.eval.protocol import evaluate_views, summarize
+    from hgc.eval.protocol import score_views, summarize
     from hgc.hand import load_hand
     from hgc.model.predictor import GraspPredictor
     from hgc.objects import ObjectLibrary
     from hgc.selection.methods import hgc_method_from_config
+    from hgc.selection.proposals import propose_views
 
     # the network's own selection: its candidates, its score (a grasp evaluator would judge them too)
     cfg = cfg.replace(evaluate=cfg.evaluate.replace(candidates="hgc", ranker="score"))
@@ -80,9 +81,9 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
         predictor = GraspPredictor(model, codec, cfg.model.replace(min_score=ev.min_score,
                                                                    max_candidates=ev.max_candidates,
                                                                    top_bins=ev.top_bins), str(device))
-        result = evaluate_views(store, list(indices), hand, ObjectLibrary(store.root),
-                                hgc_method_from_config(predictor, hand, cfg), cfg.scenes.table_half_extent,
-                                per_object=ev.per_object, mode=ev.mode, friction=ev.friction)
+        proposals = propose_views(store, list(indices), hgc_method_from_config(predictor, hand, cfg), ev.per_object)
+        result = score_views(store, proposals, hand, ObjectLibrary(store.root), cfg.scenes.table_half_extent,
+                             mode=ev.mode, friction=ev.friction)
     finally:
         model.train(was_training)
     s = summarize("hgc", result, hand.type_names)

@@ -372,7 +372,7 @@ def replay_examples(attempts: list[Attempt], store, library: ObjectLibrary, hand
     """GIFs of the first attempt of each of ``outcomes`` (in attempt order) that has one, named
     ``replay_<outcome>_<attempt>.gif`` in ``out_dir``; the evaluation's in-memory attempts.
 
-    Args: attempts: ``evaluate_views(...)["attempts"]``. store: its ``SceneStore``. library: its
+    Args: attempts: ``score_views(...).attempts``. store: its ``SceneStore``. library: its
         objects. mode, friction: the protocol the attempts were judged by.
     Returns: the GIFs written (an outcome no attempt had is skipped).
     """

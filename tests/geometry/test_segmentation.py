@@ -2,7 +2,6 @@
 
 import numpy as np
 
-from hgc.eval.protocol import target_of
 from hgc.geometry.segmentation import (
     SPLIT_EXTENT,
     fit_table_plane,
@@ -11,6 +10,7 @@ from hgc.geometry.segmentation import (
     segmentation_agreement,
     split_long,
 )
+from hgc.selection.proposals import target_of
 
 SPACING = 0.003  # m between the synthetic cloud's points (the views': ~3 mm)
 

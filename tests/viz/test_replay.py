@@ -3,8 +3,8 @@
 A tiny evaluation built in code: a box and an upright cylinder resting on the table of one
 stored test view, two grasps of the cylinder from the side (one closes on it and lifts
 without it: ``dropped``; one starts inside it: ``collision``), judged by the evaluation's
-protocol (``evaluate_views``) and written as ``flows.evaluate --out`` writes them (JSON with
-``scene_root``, ``mode``, ``friction``, ``grasps_file``; the .npz of ``export_attempts``).
+protocol (``score_views``) and written as ``flows.evaluate --out`` writes them (JSON with
+``scene_root``, ``mode``, ``friction``, ``grasps_file``; the .npz of ``write_results_file``).
 """
 
 import json
@@ -16,13 +16,14 @@ from PIL import Image
 
 from flows.options import run_main
 from flows.replay import build_parser, main
-from hgc.eval.export import export_attempts
-from hgc.eval.protocol import evaluate_views
+from hgc.eval.grasp_file import write_results_file
+from hgc.eval.protocol import score_views
 from hgc.geometry import make_pose, matrix_to_quat
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.objects import ObjectLibrary
+from hgc.selection.proposals import propose_views
 from hgc.viz.replay import FRAME_HEIGHT, FRAME_WIDTH, read_attempt, read_results, replay_examples, replay_results
 from tests.synthetic_views import write_resting_pair_view
 
@@ -58,8 +59,9 @@ def evaluation(tmp_path_factory):
     grasps = GraspSet(np.stack([r[0] for r in rows]), np.stack([r[1] for r in rows]), np.stack([r[2] for r in rows]),
                       np.array([r[3] for r in rows]), np.array([0.9, 0.8]), np.array([2 * POINTS, 2 * POINTS + 1]))
     store = SceneStore(root, "test")
-    attempts = evaluate_views(store, [0], hand, lib, lambda v: grasps, TABLE_HALF).attempts
-    npz = export_attempts(root / "results.npz", hand, attempts)
+    proposals = propose_views(store, [0], lambda v: grasps)
+    attempts = score_views(store, proposals, hand, lib, TABLE_HALF).attempts
+    npz = write_results_file(root / "results.npz", hand, proposals, attempts)
     results = root / "results.json"
     results.write_text(json.dumps({"scene_root": str(root), "mode": "approach", "friction": None,
                                    "grasps_file": str(npz)}))
