@@ -11,20 +11,15 @@ Prints each stage's median seconds and ends with one JSON line (``propose_s``: t
 from __future__ import annotations
 
 import statistics
-import time
 from pathlib import Path
 
 import torch
 
 from benchmarks import common
 from hgc.hand import load_hand
-from hgc.io.camera_input import parse_intrinsics, read_depth, read_mask
-from hgc.selection.camera_cloud import camera_cloud
-from hgc.selection.cloud_selection import CloudView, select_on_cloud
+from hgc.io.camera_input import CameraInput
+from hgc.selection.from_camera import grasps_from_camera
 from hgc.selection.methods import evaluation_predictor, evaluation_scorer
-from hgc.selection.prediction import cloud_labels
-
-MAX_HEIGHT = 0.35  # m, hgc predict's default --max-height
 
 
 def main() -> None:
@@ -36,24 +31,19 @@ def main() -> None:
     torch.set_num_threads(a.threads)
     cfg = common.config_of(a)
     d = Path(a.capture)
-    depth = read_depth(d / "depth.png")
-    k = parse_intrinsics(str(d / "intrinsics.json"), depth.shape[1], depth.shape[0])
-    mask = read_mask(d / "workspace_mask.png", depth.shape)
+    camera = CameraInput(d / "depth.png", str(d / "intrinsics.json"),
+                         workspace_mask=d / "workspace_mask.png" if (d / "workspace_mask.png").is_file() else None)
     predictor, scorer, hand = evaluation_predictor(None, cfg.evaluate), evaluation_scorer(cfg.evaluate), load_hand()
     times: dict[str, list[float]] = {"cloud": [], "objects": [], "selection": []}
     for r in range(a.repeats + 1):  # the first is the warm-up
-        t0 = time.perf_counter()
-        c = camera_cloud(depth, k, None, cfg.scenes, mask=mask)
-        t1 = time.perf_counter()
-        labels, _, _ = cloud_labels(cfg, c.points, c.pixels, depth.shape, None, 0, MAX_HEIGHT)
-        t2 = time.perf_counter()
-        chosen = select_on_cloud(CloudView(c.points, labels, c.camera_pose, "bench"), predictor, scorer, hand, cfg)
-        t3 = time.perf_counter()
-        print(f"run {r}{' (warm-up)' if r == 0 else ''}: cloud {t1 - t0:.3f} s, objects {t2 - t1:.3f} s, "
-              f"selection {t3 - t2:.3f} s, {len(chosen.passed)} grasps passed")
+        seen = grasps_from_camera(cfg, camera, predictor, scorer, hand)
+        s = seen.seconds
+        print(f"run {r}{' (warm-up)' if r == 0 else ''}: cloud {s['cloud']:.3f} s, objects {s['objects']:.3f} s, "
+              f"selection {s['selection']:.3f} s, {len(seen.selection.passed)} grasps passed")
         if r:
-            for key, v in zip(times, (t1 - t0, t2 - t1, t3 - t2), strict=True):
-                times[key].append(v)
+            for key in times:
+                times[key].append(s[key])
+    depth = seen.depth
     med = {key: statistics.median(v) for key, v in times.items()}
     print(f"median: {', '.join(f'{key} {v:.3f} s' for key, v in med.items())}; propose {sum(med.values()):.3f} s")
     common.emit({"capture": str(d), "image": [int(depth.shape[1]), int(depth.shape[0])],

@@ -6,7 +6,7 @@
     python -m flows.predict --from-view test:0 [--data-dir data] [--out predictions/]
 
 The road: the files (``hgc.io.camera_input``) -> the cloud in the table frame, given or found from
-the depth (``hgc.selection.camera_cloud``) -> the objects (clusters, or a given segmentation; those
+the depth (``hgc.perception.camera_cloud``) -> the objects (clusters, or a given segmentation; those
 that are not objects on the table left out) -> the evaluation's selection
 (``hgc.selection.cloud_selection``) -> ``grasps.json``, ``grasps.npz`` (DexGraspBench triples) and
 ``grasps.png`` (``hgc.viz.camera_picture``). ``--from-view`` first renders a stored view as a depth
@@ -18,7 +18,6 @@ describes every option and output.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,19 +26,22 @@ from prefect import flow
 from flows.deployment_config import with_served
 from flows.options import StageArgs, make_parser, run_main
 from hgc.config import Config
-from hgc.io.camera_input import write_camera_pose
-from hgc.selection.prediction import cloud_labels, cluster_rows, grasp_rows, table
+from hgc.io.camera_input import AUTO_POSE as AUTO
+from hgc.io.camera_input import MAX_OBJECT_HEIGHT as MAX_HEIGHT
+from hgc.io.camera_input import CameraInput, write_camera_pose
+from hgc.selection.prediction import cluster_rows, grasp_rows, table
+from hgc.selection.proposals import Proposals, targets_in_view
 
 TEMPORARY_API = False  # the command line predicts without Prefect (predict_flow is for deployments)
 TOP = 10  # grasps printed and drawn
-AUTO = "auto"  # --camera-pose auto: the table frame found from the depth
-MAX_HEIGHT = 0.35  # m: a cluster taller than the tallest household object here is not one (a robot, a wall)
 OUT_DIR = "predictions"
 
 
-def export_view(cfg: Config, data_dir: str | Path, split: str, index: int, out: str | Path) -> tuple[Path, str, Path]:
+def export_view(cfg: Config, data_dir: str | Path, split: str, index: int,
+                out: str | Path) -> tuple[Path, str, Path, object]:
     """Render stored view ``index`` of ``split`` as a depth camera would see it; write ``depth.png``
-    (uint16 mm), ``intrinsics.txt`` and ``camera_pose.json`` into ``out``; returns (depth, intrinsics, pose)."""
+    (uint16 mm), ``intrinsics.txt`` and ``camera_pose.json`` into ``out``; returns (depth,
+    intrinsics, pose, the stored ``SceneView``)."""
     from PIL import Image
 
     from hgc.io import SceneStore
@@ -58,7 +60,7 @@ def export_view(cfg: Config, data_dir: str | Path, split: str, index: int, out: 
     Image.fromarray(np.round(depth * 1000.0).astype(np.uint16)).save(png)
     intrinsics = f"{intr.fx:.6f},{intr.fy:.6f},{intr.cx:.6f},{intr.cy:.6f}"
     (out / "intrinsics.txt").write_text(intrinsics + "\n")
-    return png, intrinsics, write_camera_pose(out / "camera_pose.json", view.camera_pose)
+    return png, intrinsics, write_camera_pose(out / "camera_pose.json", view.camera_pose), view
 
 
 def _view(text: str) -> tuple[str, int]:
@@ -68,32 +70,8 @@ def _view(text: str) -> tuple[str, int]:
     return split, int(index)
 
 
-@dataclass(frozen=True)
-class CameraInput:
-    """What a robot's camera gives: the files and how to read them (``hgc.io.camera_input``).
-
-    depth: the depth image. intrinsics: "fx,fy,cx,cy" or a JSON file. camera_pose: a JSON file
-    (camera -> table) or "auto" (found from the depth). color: the registered colour image, or
-    None. depth_scale: m per stored unit (None: the format's default). workspace: "x0,y0,x1,y1" m in
-    the table frame (None: the crop square around ``centre``). workspace_mask: an image over the
-    depth's pixels (non-zero = inside). segmentation: object ids per pixel (None: clusters).
-    max_height: m, clusters taller than this are left out (a robot's base, a wall).
-    """
-
-    depth: str | Path
-    intrinsics: str
-    camera_pose: str | Path = AUTO
-    color: str | Path | None = None
-    depth_scale: float | None = None
-    centre: tuple[float, float] = (0.0, 0.0)
-    workspace: str | None = None
-    workspace_mask: str | Path | None = None
-    segmentation: str | Path | None = None
-    max_height: float = MAX_HEIGHT
-
-
 def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, checkpoint: str | None = None,
-                  top: int = TOP, seed: int = 0) -> dict:
+                  top: int = TOP, seed: int = 0, view=None) -> dict:
     """Select grasps for one depth image as the evaluation would and write them into ``out``;
     returns the JSON written.
 
@@ -104,34 +82,24 @@ def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, c
     object; those a check refused are listed apart (``rejected``) with the check they failed.
     top: ranked grasps drawn (all are written).
     """
-    from hgc.eval.export import write_triples
+    from hgc.eval.grasp_file import write_grasp_file
     from hgc.hand import load_hand
     from hgc.io.atomic import write_json
-    from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_color, read_depth, read_mask
-    from hgc.selection.camera_cloud import camera_cloud, parse_workspace
-    from hgc.selection.cloud_selection import CloudView, select_on_cloud
+    from hgc.selection.from_camera import grasps_from_camera
     from hgc.selection.methods import evaluation_predictor, evaluation_scorer
     from hgc.viz.camera_picture import base_image, camera_picture, draw_on_image
     from hgc.viz.hand_render import cloud_hands_picture
 
-    t0 = time.perf_counter()
-    image = read_depth(camera.depth, camera.depth_scale)
-    intr = parse_intrinsics(camera.intrinsics, image.shape[1], image.shape[0])
-    given = None if str(camera.camera_pose) == AUTO else read_camera_pose(camera.camera_pose)
-    color = read_color(camera.color, image.shape) if camera.color else None
-    mask = read_mask(camera.workspace_mask, image.shape) if camera.workspace_mask else None
-    rect = parse_workspace(camera.workspace) if camera.workspace else None
-    cc = camera_cloud(image, intr, given, cfg.scenes, seed, camera.centre, rect, mask)
-    cloud, pixels, pose = cc.points, cc.pixels, cc.camera_pose
-    labels, source, left_out = cloud_labels(cfg, cloud, pixels, image.shape, camera.segmentation, seed,
-                                            camera.max_height)
-    t1 = time.perf_counter()
     ev, device = cfg.evaluate, cfg.train.device
     hand = load_hand(cfg.hand.name)
+    t0 = time.perf_counter()
     predictor, scorer = evaluation_predictor(checkpoint, ev, device), evaluation_scorer(ev, device)
-    t2 = time.perf_counter()
-    chosen = select_on_cloud(CloudView(cloud, labels, pose, f"predict-{seed}"), predictor, scorer, hand, cfg)
-    t3 = time.perf_counter()
+    models_s = time.perf_counter() - t0
+    seen = grasps_from_camera(cfg, camera, predictor, scorer, hand, seed)
+    image, intr, color, labels, source, left_out = (seen.depth, seen.intrinsics, seen.color, seen.labels, seen.source,
+                                                    seen.left_out)
+    cc, chosen = seen.cloud, seen.selection
+    cloud, pixels, pose = cc.points, cc.pixels, cc.camera_pose
     ranked_set, refused = chosen.passed, chosen.refused
     ranked = grasp_rows(ranked_set, hand.type_names, labels, cloud, True)
     for k, row in enumerate(ranked):
@@ -141,9 +109,17 @@ def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, c
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     k = len(ranked_set)
-    npz = write_triples(out / "grasps.npz", hand, ranked_set.palm_poses(), ranked_set.joints, ranked_set.types,
-                        np.broadcast_to(np.eye(4), (k, 4, 4)), score=ranked_set.scores,
-                        cluster=labels[ranked_set.point_indices], cloud=cloud, cloud_cluster=labels)
+    proposals = Proposals(
+        view_id=np.full(k, view.view_id if view is not None else "", dtype=object).astype(str),
+        object_index=targets_in_view(view, cloud, labels, ranked_set.point_indices) if view is not None
+        else np.full(k, -1, dtype=np.int64),
+        cluster=labels[ranked_set.point_indices].astype(np.int64), point_index=ranked_set.point_indices,
+        type=ranked_set.types, score=ranked_set.scores, palm_pose=ranked_set.palm_poses(), joints=ranked_set.joints,
+        views=np.array([view.view_id] if view is not None else [], dtype=str),
+        propose_s=np.array([seen.seconds["selection"] + seen.seconds["objects"]] if view is not None else []),
+        method="hgc predict")
+    npz = write_grasp_file(out / "grasps.npz", hand, proposals, np.broadcast_to(np.eye(4), (k, 4, 4)), cloud=cloud,
+                           cloud_cluster=labels)
     write_camera_pose(out / "camera_pose_used.json", pose)  # the pose the grasps are in: given or found
     best = ranked_set.select(np.arange(min(top, k)))
     title = (f"{len(cloud)} points, objects: {source.split(' (')[0]}; best {len(best)} of {k} that passed "
@@ -166,8 +142,8 @@ def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, c
               "per_object": ev.per_object, "candidates_total": len(chosen.candidates), "grasps_total": k,
               "frame": "table (camera_pose's target frame), m, quaternions w x y z", "triples": str(npz),
               "picture": str(picture), "picture_3d": str(three_d),
-              "seconds": {"cloud_and_objects": round(t1 - t0, 3), "models": round(t2 - t1, 3),
-                          "propose": round(t3 - t2, 3)},
+              "seconds": {"cloud_and_objects": round(seen.seconds["cloud"] + seen.seconds["objects"], 3),
+                          "models": round(models_s, 3), "propose": round(seen.seconds["selection"], 3)},
               "clusters": cluster_rows(labels, cloud, ranked), "grasps": ranked, "rejected": rejected}
     write_json(result, out / "grasps.json")
     return result
@@ -203,17 +179,20 @@ def main(args: StageArgs) -> None:
     from hgc.tracking import local_checkpoint
 
     checkpoint = local_checkpoint(x.checkpoint, args.tracking_uri)
-    depth, intrinsics, pose = x.depth, x.intrinsics, x.camera_pose
+    depth, intrinsics, pose, view = x.depth, x.intrinsics, x.camera_pose, None
     if x.from_view:
-        depth, intrinsics, pose = export_view(args.config, args.data_dir, *_view(x.from_view), x.out)
+        depth, intrinsics, pose, view = export_view(args.config, args.data_dir, *_view(x.from_view), x.out)
         print(f"{x.from_view} of {args.data_dir} rendered as a depth camera sees it: {depth}, "
               f"--intrinsics {intrinsics}, {pose}")
     elif not (depth and intrinsics):
         raise ValueError("give --depth and --intrinsics (and --camera-pose FILE or auto; or --from-view SPLIT:INDEX)")
     camera = CameraInput(depth, intrinsics, pose, x.color, x.depth_scale, _centre(x.workspace_centre), x.workspace,
                          x.workspace_mask, x.segmentation, x.max_height)
-    result = predict_depth(args.config, camera, x.out, checkpoint, x.top, x.seed)
+    result = predict_depth(args.config, camera, x.out, checkpoint, x.top, x.seed, view)
     print(table(result, x.top))
+    if view is not None:
+        print(f"score them in the view's scene: hgc evaluate --data-dir {args.data_dir} --scenes 0 "
+              f"--grasps {result['triples']}")
 
 
 def build_parser():

@@ -18,6 +18,7 @@ LAYERS = (
     ("hgc.config", "hgc.geometry", "hgc.rng", "hgc.records", "hgc.parallel", "hgc.memory"),
     ("hgc.hand",),
     ("hgc.io",),
+    ("hgc.perception",),
     ("hgc.tracking", "hgc.objects"),
     ("hgc.sim",),
     ("hgc.grasps",),

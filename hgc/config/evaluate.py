@@ -90,7 +90,7 @@ class EvaluateConfig(_Section):
     refine_turn_deg: float = Field(5.0, ge=0.0, le=30.0, description="deg, largest turn of a refinement variant "
                                    "about its cloud point")
 
-    # what makes an object (hgc.geometry.segmentation)
+    # what makes an object (hgc.perception.segmentation)
     segmentation: Literal["simulator", "clusters"] = Field(
         "simulator", description="the points of an object for the per-object choice, the sweep check and the "
         "evaluator: simulator (the views' stored segmentation) or clusters (from the cloud alone: the table plane by "

@@ -72,7 +72,7 @@ class ScenesConfig(_Section):
     depth_filter: Literal["none", "edges"] = Field(
         "none", description="the depth pre-processing a robot runs before it makes a cloud, in the views and in "
         "hgc predict: none, or edges (every pixel on a depth edge dropped, so the flying pixels go; "
-        "hgc.geometry.depth_cloud.drop_edge_pixels)")
+        "hgc.perception.depth_cloud.drop_edge_pixels)")
     renderer: Literal["auto", "gl", "raycast"] = Field(
         "auto", description="how depth is rendered: gl (MuJoCo's offscreen OpenGL), raycast (one ray per pixel, no "
         "GL) or auto (OpenGL if it works, else ray casting, with one warning)")

@@ -37,3 +37,22 @@ class Intrinsics:
     def matrix(self) -> np.ndarray:
         """(3, 3) float64 camera matrix K."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+def project_points(points: np.ndarray, intrinsics: Intrinsics,
+                   camera_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Project world points into the image (the model above).
+
+    Args:
+        points: (K, 3) float, world frame, metres.
+        camera_pose: (4, 4) float, camera->world.
+    Returns:
+        uv: (K, 2) float64 pixel coordinates (u = column, v = row).
+        z: (K,) float64 depth along the optical axis, metres (<= 0: behind the camera).
+    """
+    pose = np.asarray(camera_pose, dtype=float)
+    p = (np.asarray(points, dtype=float) - pose[:3, 3]) @ pose[:3, :3]
+    z = p[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = np.stack([intrinsics.fx * p[:, 0] / z + intrinsics.cx, intrinsics.fy * p[:, 1] / z + intrinsics.cy], 1)
+    return uv, z

@@ -17,6 +17,7 @@ Every check fails with one line that names the input and what to change.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,8 @@ NPY_DEPTH_SCALE = 1.0  # m per unit of a .npy depth image, unless told (metres)
 ROTATION_TOL = 1e-3  # |R^T R - I| (max entry) beyond this: not a rotation
 MAX_DEPTH = 10.0  # m; a median valid depth beyond this is a unit error (millimetres read as metres)
 MIN_DEPTH = 0.02  # m; a median valid depth below this is a unit error (the scale applied twice)
+AUTO_POSE = "auto"  # camera_pose "auto": the table frame found from the depth
+MAX_OBJECT_HEIGHT = 0.35  # m: a cluster taller than the tallest household object here is not one (a robot, a wall)
 
 
 class CameraInputError(ValueError):
@@ -235,3 +238,27 @@ def write_camera_pose(path: str | Path, pose: np.ndarray) -> Path:
     path = Path(path)
     path.write_text(json.dumps({"camera_to_table": check_pose(pose).tolist()}, indent=1) + "\n")
     return path
+
+
+@dataclass(frozen=True)
+class CameraInput:
+    """What a robot's camera gives: the files and how to read them (``hgc.io.camera_input``).
+
+    depth: the depth image. intrinsics: "fx,fy,cx,cy" or a JSON file. camera_pose: a JSON file
+    (camera -> table) or "auto" (found from the depth). color: the registered colour image, or
+    None. depth_scale: m per stored unit (None: the format's default). workspace: "x0,y0,x1,y1" m in
+    the table frame (None: the crop square around ``centre``). workspace_mask: an image over the
+    depth's pixels (non-zero = inside). segmentation: object ids per pixel (None: clusters).
+    max_height: m, clusters taller than this are left out (a robot's base, a wall).
+    """
+
+    depth: str | Path
+    intrinsics: str
+    camera_pose: str | Path = AUTO_POSE
+    color: str | Path | None = None
+    depth_scale: float | None = None
+    centre: tuple[float, float] = (0.0, 0.0)
+    workspace: str | None = None
+    workspace_mask: str | Path | None = None
+    segmentation: str | Path | None = None
+    max_height: float = MAX_OBJECT_HEIGHT

@@ -14,7 +14,6 @@ import mujoco
 import numpy as np
 
 from hgc.config import Config, ScenesConfig
-from hgc.geometry.depth_cloud import crop_region, crop_workspace, depth_to_points, drop_edge_pixels, sample_points
 from hgc.geometry.pinhole import Intrinsics
 from hgc.grasps.synthesis import object_finished
 from hgc.hand import Hand
@@ -23,6 +22,7 @@ from hgc.io.scenes import SceneView, batch_lock, finished_batches, write_scene_b
 from hgc.labels.broadcast import broadcast_labels, unlabelled
 from hgc.labels.scene_grasps import ObjectLabels, label_scene
 from hgc.objects import ObjectLibrary
+from hgc.perception.depth_cloud import crop_region, crop_workspace, depth_to_points, drop_edge_pixels, sample_points
 from hgc.rng import make_rng
 from hgc.sim.camera import DepthRenderer, add_depth_noise, sample_camera_poses
 from hgc.sim.drop import SettledScene, SettleError, scene_mjcf, settle

@@ -4,7 +4,7 @@
 candidates (HGC-Net, the cloud sampler or both) -> ranker (the grasp evaluator's P(lift) or
 HGC-Net's score) -> the cloud checks (pre-grasp, sweep) -> the best ``evaluate.per_object``
 of every object. :func:`select_on_cloud` runs the same steps with the same settings on a
-cloud a robot saw, where an object is a cluster (``hgc.geometry.segmentation``) or a label of
+cloud a robot saw, where an object is a cluster (``hgc.perception.segmentation``) or a label of
 a given segmentation, and keeps what the checks found, so a caller can list the grasps that
 pass apart from those refused.
 """

@@ -177,9 +177,9 @@ def evaluation_scorer(ev, device: str = "cpu"):
 
 
 def cluster_segmenter(ev, seed: int = 0):
-    """``points -> clusters``: ``hgc.geometry.segmentation.segment_objects`` with the ``evaluate``
+    """``points -> clusters``: ``hgc.perception.segmentation.segment_objects`` with the ``evaluate``
     section's ``table_distance`` / ``cluster_radius`` / ``cluster_split``, seeded by ``seed``."""
-    from hgc.geometry.segmentation import segment_objects
+    from hgc.perception.segmentation import segment_objects
 
     return lambda points: segment_objects(points, ev.table_distance, ev.cluster_radius, seed=seed,
                                           split=ev.cluster_split)

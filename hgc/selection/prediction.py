@@ -1,15 +1,10 @@
-"""A selection's result for a user: JSON rows per grasp and per cluster, the cloud's object labels
-(given, or found in the cloud), and the text ``hgc predict`` prints."""
+"""A selection's result for a user: JSON rows per grasp and per cluster, and the text ``hgc predict`` prints."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-
-from hgc.config import Config
-
-MAX_BASE = 0.05  # m: a cluster whose lowest point is higher than this does not stand on the table
 
 
 def grasp_rows(grasps, type_names: list[str], labels: np.ndarray, cloud: np.ndarray, passed: bool,
@@ -40,28 +35,6 @@ def cluster_rows(labels: np.ndarray, cloud: np.ndarray, ranked: list[dict]) -> l
     return out
 
 
-def cloud_labels(cfg: Config, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
-                 segmentation: str | Path | None, seed: int, max_height: float) -> tuple[np.ndarray, str, list[dict]]:
-    """((N,) int64 object label per cloud point, -1 = none; where the labels came from; the
-    clusters that are not objects on the table, :func:`leave_out_non_objects`'s rows): the given
-    segmentation image's ids (minus 1: its 0 = no object), or clusters found from the cloud (the
-    evaluation's segmenter; the tall ones left out before long clusters are cut, so a wall is
-    left out whole)."""
-    if segmentation:
-        from hgc.io.camera_input import read_segmentation
-
-        given = read_segmentation(segmentation, shape).ravel()[pixels] - 1
-        kept, left_out = leave_out_non_objects(cloud, given, max_height)
-        return kept, f"given: {segmentation}", left_out
-    from hgc.geometry.segmentation import segment_objects, split_long
-
-    ev = cfg.evaluate
-    whole = segment_objects(cloud, ev.table_distance, ev.cluster_radius, seed=seed, split=0.0)
-    kept, left_out = leave_out_non_objects(cloud, whole, max_height)
-    return (split_long(cloud, kept, ev.cluster_split, seed), "clusters (hgc.geometry.segmentation: table plane by "
-            "RANSAC, DBSCAN above it, non-objects left out, long ones cut)", left_out)
-
-
 def table(result: dict, top: int) -> str:
     """The best ``top`` ranked grasps, grouped by cluster (best cluster first), and what was refused."""
     rows = result["grasps"][:top]
@@ -85,28 +58,3 @@ def table(result: dict, top: int) -> str:
                      + ", ".join(f"{n} {check}" for check, n in sorted(failed.items())))
     lines.append(f"written: {Path(result['picture']).parent}/grasps.json, grasps.npz, grasps.png")
     return "\n".join(lines)
-
-
-def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: float,
-                 max_base: float = MAX_BASE) -> tuple[np.ndarray, list[dict]]:
-    """(labels with every cluster that is not an object on the table set to -1, one row per such
-    cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
-    bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
-    a wall), or its lowest above ``max_base`` (a piece of a wall or a shelf, floating over the
-    table: an object stands on the table or on one that does).
-
-    Args: cloud: (N, 3) float m, table frame. labels: (N,) int, -1 = none. max_height, max_base:
-        m above z = 0.
-    """
-    labels = np.asarray(labels).copy()
-    out = []
-    for c in np.unique(labels[labels >= 0]):
-        mine = labels == c
-        top, base = float(cloud[mine, 2].max()), float(cloud[mine, 2].min())
-        why = (f"taller than {100 * max_height:.0f} cm" if top > max_height else
-               f"not on the table (lowest point {100 * base:.0f} cm up)" if base > max_base else None)
-        if why:
-            out.append({"cluster": int(c), "points": int(mine.sum()), "top_m": round(top, 4), "base_m": round(base, 4),
-                        "centre": cloud[mine].mean(0).round(4).tolist(), "why": why, "mask": mine})
-            labels[mine] = -1
-    return labels, out

@@ -18,11 +18,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from hgc.geometry import matrix_to_quat
-from hgc.geometry.segmentation import segmentation_agreement
 from hgc.grasps.grasp_set import GraspSet
+from hgc.perception.segmentation import segmentation_agreement
 from hgc.selection.top_k import PER_OBJECT, pick_per_object
+
+TARGET_RADIUS = 0.005  # m: a point of another cloud of the view takes the nearest stored point's object within this
 
 
 @dataclass(frozen=True)
@@ -82,6 +85,21 @@ def target_of(truth: np.ndarray, clusters: np.ndarray, point: int) -> int:
     return int(np.bincount(mine).argmax()) if len(mine) else -1
 
 
+def targets_in_view(view, cloud: np.ndarray, clusters: np.ndarray, points: np.ndarray,
+                    radius: float = TARGET_RADIUS) -> np.ndarray:
+    """(K,) int the objects of a stored ``view`` that grasps chosen on another cloud of its scene
+    are sent to (``hgc predict --from-view``: the depth rendered again and sampled anew): each
+    cloud point takes the stored segmentation of the nearest stored point within ``radius``
+    (-1 beyond it), then :func:`target_of`.
+
+    Args: cloud: (P, 3) m the cloud the grasps were chosen on. clusters: (P,) int its objects
+        as the method saw them. points: (K,) int the grasps' points in ``cloud``.
+    """
+    dist, near = cKDTree(np.asarray(view.points, dtype=float)).query(np.asarray(cloud, dtype=float))
+    truth = np.where(dist <= radius, np.asarray(view.object_index)[near], -1)
+    return np.array([target_of(truth, np.asarray(clusters), int(p)) for p in np.asarray(points)], dtype=np.int64)
+
+
 def propose_views(store, indices, propose: Callable, per_object: int = PER_OBJECT,
                   segment: Callable[[np.ndarray], np.ndarray] | None = None,
                   log: Callable[[str], None] | None = None, method: str = "") -> Proposals:
@@ -91,7 +109,7 @@ def propose_views(store, indices, propose: Callable, per_object: int = PER_OBJEC
         store: a ``hgc.io.SceneStore``. indices: view indices.
         propose: view -> GraspSet (ranked); the time it takes is the method's time per view.
         per_object: grasps kept per object (or cluster) and view, the first in rank order.
-        segment: optional ``points (N, 3) -> (N,) int`` clusters (``hgc.geometry.segmentation``):
+        segment: optional ``points (N, 3) -> (N,) int`` clusters (``hgc.perception.segmentation``):
             the method sees the view with these as its ``object_index``; each kept grasp is sent
             to the object under its point (:func:`target_of`). Its time counts as the method's.
         log: one line per view.

@@ -103,25 +103,6 @@ def sample_camera_poses(rng: np.random.Generator, n: int, distance_range, elevat
     return np.stack([look_at(target + o, target) for o in offset]) if n else np.zeros((0, 4, 4))
 
 
-def project_points(points: np.ndarray, intrinsics: Intrinsics,
-                   camera_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Project world points into the image.
-
-    Args:
-        points: (K, 3) float, world frame, metres.
-        camera_pose: (4, 4) float, camera->world.
-    Returns:
-        uv: (K, 2) float64 pixel coordinates (u = column, v = row).
-        z: (K,) float64 depth along the optical axis, metres (<= 0: behind the camera).
-    """
-    pose = np.asarray(camera_pose, dtype=float)
-    p = (np.asarray(points, dtype=float) - pose[:3, 3]) @ pose[:3, :3]
-    z = p[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uv = np.stack([intrinsics.fx * p[:, 0] / z + intrinsics.cx, intrinsics.fy * p[:, 1] / z + intrinsics.cy], 1)
-    return uv, z
-
-
 # --------------------------------------------------------------------------- depth images -> points
 
 

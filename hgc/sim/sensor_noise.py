@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hgc.geometry.depth_cloud import nearest_depth_within
+from hgc.perception.depth_cloud import nearest_depth_within
 
 AXIAL = (0.0012, 0.0019, 0.4)  # (a, b, z0): sigma(z) = a + b (z - z0)^2, m (Nguyen et al. 2012)
 EDGE_JUMP = 0.02  # m: a neighbour nearer by more than this makes an edge

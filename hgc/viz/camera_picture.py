@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from hgc.geometry.pinhole import Intrinsics
+from hgc.geometry.pinhole import Intrinsics, project_points
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import Hand
 from hgc.io.atomic import atomic_path
-from hgc.sim.camera import project_points
 from hgc.sim.execution import APPROACH_DISTANCE, pregrasp_pose
 from hgc.viz.hand_render import label_rgba
 
@@ -35,7 +34,7 @@ BEHIND = 1e-6  # m: a point this close to the camera plane, or behind it, is not
 
 
 def _pixels(points: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndarray) -> np.ndarray:
-    """(..., 2) pixels of (..., 3) table-frame points (``hgc.sim.camera.project_points``); NaN for
+    """(..., 2) pixels of (..., 3) table-frame points (``hgc.geometry.pinhole.project_points``); NaN for
     points behind the camera."""
     pts = np.asarray(points, dtype=float)
     uv, z = project_points(pts.reshape(-1, 3), intrinsics, camera_pose)

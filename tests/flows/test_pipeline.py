@@ -108,9 +108,9 @@ def test_hgc_predict_on_a_stored_views_depth_image(repo_root, smoke_job, tmp_pat
 
     from flows.predict import export_view
     from hgc.config import load_config
-    from hgc.geometry.depth_cloud import depth_to_points
     from hgc.io import SceneStore
     from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth
+    from hgc.perception.depth_cloud import depth_to_points
 
     root, _ = smoke_job
     hgc = os.path.join(os.path.dirname(sys.executable), "hgc")
@@ -163,10 +163,10 @@ def check_predicted_clusters(root, res: dict, saved) -> None:
     from scipy.spatial import cKDTree
 
     from hgc.geometry import quat_to_matrix
-    from hgc.geometry.segmentation import segmentation_agreement
     from hgc.grasps.grasp_set import GraspSet
     from hgc.hand import load_hand
     from hgc.io import SceneStore
+    from hgc.perception.segmentation import segmentation_agreement
     from hgc.selection.cloud_check import pregrasp_free, sweep_free
 
     view = SceneStore(root, "test").view(0)

@@ -12,8 +12,8 @@ from PIL import Image
 
 from hgc.config import load_config
 from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth, read_mask
-from hgc.selection.camera_cloud import camera_cloud, camera_pose_from_depth
-from hgc.selection.prediction import cloud_labels
+from hgc.perception.camera_cloud import camera_cloud, camera_pose_from_depth
+from hgc.perception.objects import cloud_labels
 
 POINTS = 35000  # per view: the workspaces here are ~1.8 x the 45 cm square (docs/predict.md)
 # capture -> clusters with a passing grasp at least, as the shipped pair gives them (docs/predict.md
@@ -73,8 +73,8 @@ def test_the_table_frame_from_the_depth_gives_the_clusters_of_the_hand_made_one(
     in_auto = (c.points.astype(float) @ to_auto[:3, :3].T + to_auto[:3, 3]).astype(np.float32)
     assert np.degrees(np.arccos(np.clip(to_auto[2, 2], -1, 1))) < 1.0
     assert np.abs(in_auto[np.abs(c.points[:, 2]) < 0.002, 2]).mean() < 0.004  # the hand-made table at z ~ 0
-    a, _, _ = cloud_labels(cfg, c.points, c.pixels, depth.shape, None, 0, 0.35)
-    b, _, _ = cloud_labels(cfg, in_auto, c.pixels, depth.shape, None, 0, 0.35)
+    a, _, _ = cloud_labels(cfg.evaluate, c.points, c.pixels, depth.shape, None, 0, 0.35)
+    b, _, _ = cloud_labels(cfg.evaluate, in_auto, c.pixels, depth.shape, None, 0, 0.35)
     assert len(np.unique(a[a >= 0])) == len(np.unique(b[b >= 0]))
     for lab in np.unique(a[a >= 0]):
         mine = a == lab

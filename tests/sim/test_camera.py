@@ -6,15 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from hgc.geometry.depth_cloud import crop_region, crop_workspace, depth_to_points, sample_points
-from hgc.geometry.pinhole import Intrinsics
+from hgc.geometry.pinhole import Intrinsics, project_points
+from hgc.perception.depth_cloud import crop_region, crop_workspace, depth_to_points, sample_points
 from hgc.rng import make_rng
 from hgc.sim import camera as cam
 from hgc.sim.camera import (
     DepthRenderer,
     add_depth_noise,
     look_at,
-    project_points,
     render_depth,
     sample_camera_poses,
 )

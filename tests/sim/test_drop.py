@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from hgc.config import ConfigError, load_config
-from hgc.geometry.depth_cloud import crop_region, crop_workspace, depth_to_points
 from hgc.geometry.pinhole import Intrinsics
 from hgc.objects import ObjectLibrary, build_library
+from hgc.perception.depth_cloud import crop_region, crop_workspace, depth_to_points
 from hgc.sim.camera import DepthRenderer, sample_camera_poses
 from hgc.sim.drop import (
     SettleError,

@@ -53,7 +53,7 @@ def test_dark_objects_lose_pixels_over_their_whole_surface_and_the_same_seed_giv
 
 
 def test_the_edge_filter_removes_every_flying_pixel_and_keeps_the_surfaces_away_from_edges():
-    from hgc.geometry.depth_cloud import drop_edge_pixels
+    from hgc.perception.depth_cloud import drop_edge_pixels
 
     z, ids = _step_image()
     noisy = sn.structured_light(z, np.full(z.shape, -1), np.random.default_rng(3))

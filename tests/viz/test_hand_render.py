@@ -10,10 +10,10 @@ import pytest
 from PIL import Image
 
 from hgc.geometry import matrix_to_quat
-from hgc.geometry.pinhole import Intrinsics
+from hgc.geometry.pinhole import Intrinsics, project_points
 from hgc.grasps.grasp_set import GraspSet
 from hgc.hand import load_hand
-from hgc.sim.camera import look_at, project_points
+from hgc.sim.camera import look_at
 from hgc.viz.hand_render import (
     LEGEND_PAD,
     LEGEND_ROW,

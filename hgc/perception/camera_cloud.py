@@ -4,7 +4,7 @@ from the depth), back-projection, the workspace the user drew, and the network's
     cloud = cloud_from_depth(depth, intrinsics, camera_pose, cfg.scenes, seed=0)
     grasps = predictor.predict(cloud)
 
-The cloud is made by the data stages' own functions (``hgc.geometry.depth_cloud``), so a view
+The cloud is made by the data stages' own functions (``hgc.perception.depth_cloud``), so a view
 rendered by the scenes stage and its depth image given here meet the network the same way. The
 crop: the table's workspace cube (``scenes.workspace``) and either the ``scenes.crop_extent``
 square (the paper's robot: 45 x 45 cm) around ``centre`` (default the table frame's origin), or
@@ -19,7 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hgc.config import ScenesConfig
-from hgc.geometry.depth_cloud import (
+from hgc.geometry.pinhole import Intrinsics
+from hgc.io.camera_input import CameraInputError, check_depth, check_pose
+from hgc.perception.depth_cloud import (
     camera_points,
     crop_region,
     crop_workspace,
@@ -27,9 +29,7 @@ from hgc.geometry.depth_cloud import (
     sample_points,
     to_frame,
 )
-from hgc.geometry.pinhole import Intrinsics
-from hgc.geometry.table_frame import TableFrameError, check_table_pose, find_table_frame
-from hgc.io.camera_input import CameraInputError, check_depth, check_pose
+from hgc.perception.table_frame import TableFrameError, check_table_pose, find_table_frame
 
 MIN_CLOUD = 256  # points left after the crop below which the view is refused (too little seen)
 CHECK_SAMPLE = 20000  # points of the crop square the given pose's table plane is checked on
@@ -60,7 +60,7 @@ def parse_workspace(text: str) -> tuple[float, float, float, float]:
 
 def camera_pose_from_depth(depth: np.ndarray, intrinsics: Intrinsics, seed: int = 0,
                            points: np.ndarray | None = None) -> np.ndarray:
-    """(4, 4) camera -> table frame found from the depth alone (``hgc.geometry.table_frame``);
+    """(4, 4) camera -> table frame found from the depth alone (``hgc.perception.table_frame``);
     ``points``: its camera-frame points if already back-projected."""
     if points is None:
         points, _ = camera_points(check_depth(depth, intrinsics), intrinsics)

@@ -1,8 +1,8 @@
-"""The table plane and the objects on it, found from a cloud alone (hgc.geometry.segmentation)."""
+"""The table plane and the objects on it, found from a cloud alone (hgc.perception.segmentation)."""
 
 import numpy as np
 
-from hgc.geometry.segmentation import (
+from hgc.perception.segmentation import (
     SPLIT_EXTENT,
     fit_table_plane,
     main_extent,

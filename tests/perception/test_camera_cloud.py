@@ -12,7 +12,7 @@ from hgc.config import load_config
 from hgc.geometry import matrix_to_quat
 from hgc.geometry.pinhole import Intrinsics
 from hgc.io.camera_input import CameraInputError, check_pose, parse_intrinsics, read_camera_pose, read_depth
-from hgc.selection.camera_cloud import cloud_from_depth
+from hgc.perception.camera_cloud import cloud_from_depth
 from hgc.sim.camera import look_at, render_depth
 
 BOX_HALF = np.array([0.05, 0.04, 0.03])  # m, a box resting on the table top (z = 0)
@@ -74,9 +74,10 @@ def test_files_give_points_on_the_true_surfaces(camera, scenes_cfg):
 def test_depth_files_give_the_selection_of_the_cloud_path(camera, tmp_path):
     """flows.predict's function on the files gives exactly the evaluation's selection on the cloud
     made in memory, its clusters found from that cloud: the box is one cluster, the table none."""
-    from flows.predict import CameraInput, predict_depth
-    from hgc.geometry.segmentation import segment_objects
+    from flows.predict import predict_depth
     from hgc.hand import load_hand
+    from hgc.io.camera_input import CameraInput
+    from hgc.perception.segmentation import segment_objects
     from hgc.selection.cloud_selection import CloudView, select_on_cloud
     from hgc.selection.methods import evaluation_predictor, evaluation_scorer
 
@@ -107,7 +108,8 @@ def test_depth_files_give_the_selection_of_the_cloud_path(camera, tmp_path):
 def test_a_given_segmentation_names_the_objects(camera, tmp_path):
     """--segmentation: a label image of the depth image's pixels (0 = no object) makes the objects;
     a label image of another size is refused naming the option."""
-    from flows.predict import CameraInput, predict_depth
+    from flows.predict import predict_depth
+    from hgc.io.camera_input import CameraInput
 
     d, depth, k, pose = camera
     cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
@@ -193,7 +195,8 @@ def test_the_shipped_example_view_gives_grasps_on_its_objects(repo_root, tmp_pat
     """The repo's example depth camera files (a test view of the default data) through the
     shipped model: grasps are predicted at points on the objects, above the table top, with
     the hand above the table."""
-    from flows.predict import CameraInput, predict_depth
+    from flows.predict import predict_depth
+    from hgc.io.camera_input import CameraInput
 
     ex = repo_root / "examples" / "depth-camera"
     cfg = load_config(None, ["train.device=cpu"])
@@ -213,8 +216,8 @@ def test_the_table_frame_found_from_the_depth_puts_the_table_at_z_0_and_the_box_
     """--camera-pose auto, checked against the pose the depth was rendered from: in the found frame
     the true table top lies at z = 0 and the box's top at its true height, z points up, and the
     origin lies in the middle of the table the camera sees (the median of its table pixels)."""
-    from hgc.geometry.depth_cloud import depth_to_points
-    from hgc.selection.camera_cloud import camera_cloud, camera_pose_from_depth
+    from hgc.perception.camera_cloud import camera_cloud, camera_pose_from_depth
+    from hgc.perception.depth_cloud import depth_to_points
 
     d, depth, k, pose = camera
     auto = camera_pose_from_depth(depth, k)
@@ -233,7 +236,7 @@ def test_the_table_frame_found_from_the_depth_puts_the_table_at_z_0_and_the_box_
 
 
 def test_a_given_pose_that_misses_the_table_is_refused_in_one_line(camera, scenes_cfg):
-    from hgc.selection.camera_cloud import camera_cloud
+    from hgc.perception.camera_cloud import camera_cloud
 
     d, depth, k, pose = camera
     camera_cloud(depth, k, pose, scenes_cfg)  # the true pose passes
@@ -248,7 +251,7 @@ def test_a_given_pose_that_misses_the_table_is_refused_in_one_line(camera, scene
 
 
 def test_a_drawn_workspace_keeps_only_its_points_and_a_mask_only_its_pixels(camera, scenes_cfg):
-    from hgc.selection.camera_cloud import camera_cloud, parse_workspace
+    from hgc.perception.camera_cloud import camera_cloud, parse_workspace
 
     d, depth, k, pose = camera
     rect = parse_workspace("-0.05,-0.08,0.12,0.06")
@@ -277,7 +280,7 @@ def test_negative_numbers_are_values_of_every_option():
 
 
 def test_a_cluster_taller_than_the_cap_or_floating_is_left_out_and_reported():
-    from hgc.selection.prediction import leave_out_non_objects
+    from hgc.perception.objects import leave_out_non_objects
 
     rng = np.random.default_rng(0)
     cup = rng.uniform([-0.05, -0.05, 0.0], [0.0, 0.0, 0.1], (200, 3))  # 10 cm tall
@@ -294,7 +297,8 @@ def test_a_cluster_taller_than_the_cap_or_floating_is_left_out_and_reported():
 def test_the_picture_draws_on_the_colour_image(camera, tmp_path):
     """With --color the picture's top is the colour image (scaled to >= 640 px wide) with the box
     outlined in its cluster's colour, above the 3D view."""
-    from flows.predict import CameraInput, predict_depth
+    from flows.predict import predict_depth
+    from hgc.io.camera_input import CameraInput
     from hgc.viz.camera_picture import MIN_WIDTH
     from hgc.viz.hand_render import label_rgba
 

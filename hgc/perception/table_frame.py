@@ -5,7 +5,7 @@ The frame (``docs/frames.md``'s world frame): z along the table plane's normal, 
 camera; the origin on the plane, in the middle of the table the camera sees (the median of the
 plane's inliers: objects stand on the table, a wall or a robot beside it does not move it); x the
 camera's x axis laid on the plane; y = z x x. The plane comes from
-the segmentation's own RANSAC (:func:`hgc.geometry.segmentation.fit_table_plane`), fitted in the
+the segmentation's own RANSAC (:func:`hgc.perception.segmentation.fit_table_plane`), fitted in the
 camera frame, where the table is a height field ``z_cam = a x_cam + b y_cam + c`` for any camera
 that looks at it from above rather than along it.
 """
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hgc.geometry.segmentation import TABLE_DISTANCE, fit_table_plane
+from hgc.perception.segmentation import TABLE_DISTANCE, fit_table_plane
 
 PLANE_SAMPLE = 20000  # camera points the plane is fitted on (a random subset; RANSAC needs no more)
 MIN_TABLE_SHARE = 0.2  # of the fitted points within the inlier band: fewer, and no table was found
