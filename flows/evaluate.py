@@ -228,9 +228,10 @@ def main(args: StageArgs) -> None:
     if x.objects_dir and not Path(x.objects_dir).is_dir():
         raise FileNotFoundError(f"--objects-dir {x.objects_dir}: not a folder of meshes (.obj/.stl/.ply)")
     storage.pulled(args.data_url, *READS)  # a remote --data-dir: into its mirror, for the checks below
+    stored = None
     if x.objects_dir is None and x.seed is None and not x.clearing:
         # fail before the flow when there is nothing to evaluate
-        evaluation_views(str(args.data_dir), scene_count(cfg, x.scenes))
+        stored, _ = evaluation_views(str(args.data_dir), scene_count(cfg, x.scenes))
     checkpoint = local_checkpoint(x.checkpoint, args.tracking_uri)
     # evaluate.evaluator_checkpoint: the same conventions
     cfg = cfg.replace(evaluate=cfg.evaluate.replace(
@@ -244,9 +245,11 @@ def main(args: StageArgs) -> None:
         pictures = str(Path(x.out).with_name(f"{Path(x.out).stem}-pictures")) if x.out else None
         grasps = None
         if x.grasps:  # checked before the flow: one line naming the file and what is wrong
-            from hgc.eval.grasp_file import read_grasp_file
+            from hgc.eval.grasp_file import check_objects, read_grasp_file
 
-            read_grasp_file(x.grasps, load_hand(cfg.hand.name))
+            proposals = read_grasp_file(x.grasps, load_hand(cfg.hand.name))
+            if stored is not None:  # new scenes (--seed, --objects-dir): checked once they are made
+                check_objects(x.grasps, proposals, stored)
             grasps = str(Path(x.grasps).resolve())
         out = evaluate_flow(cfg, args.data_url, x.method, checkpoint, x.scenes, x.seed, x.objects_dir, export,
                             args.tracking_uri, pictures, protocols, grasps)

@@ -124,9 +124,13 @@ def read_grasp_file(path: str | Path, hand: Hand) -> Proposals:
             _fail(path, f"'{key}' has {len(arr)} rows and 'type' {k}: one row per grasp in every array")
     n_types, n_joints = len(hand.type_names), len(hand.joint_names)
     types = np.asarray(a["type"])
-    if k and (not np.issubdtype(types.dtype, np.integer) or types.min() < 0 or types.max() >= n_types):
-        bad = int(np.flatnonzero((types < 0) | (types >= n_types) | (types != np.round(types)))[0])
-        _fail(path, f"grasp {bad} has type {types[bad]!r}; the hand {hand.name} has types 0-{n_types - 1} "
+    if not np.issubdtype(types.dtype, np.number):
+        _fail(path, f"'type' holds {types.dtype} values; give the hand's type indices 0-{n_types - 1} "
+                    f"({', '.join(hand.type_names)})")
+    wrong = (types < 0) | (types >= n_types) | (types != np.round(types))
+    if wrong.any():
+        bad = int(np.flatnonzero(wrong)[0])
+        _fail(path, f"grasp {bad} has type {types[bad].item()}; the hand {hand.name} has types 0-{n_types - 1} "
                     f"({', '.join(hand.type_names)})")
     if palm.shape[1:] != (4, 4):
         _fail(path, f"palm_pose has shape {palm.shape}; expected (K, 4, 4) palm -> world")

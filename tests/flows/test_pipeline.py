@@ -389,10 +389,40 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
         if method == "oracle" and ("--seed" in extra or "--objects-dir" in extra):  # new scenes, labelled on demand
             assert res["labelled_scene_root"].endswith("labelled") and res["attempts"] > 0
             assert res["success_rate"] >= 0.8, res["success_rate"]  # its labels lifted when they were made
+        if method == "hgc" and "--checkpoint" in extra:
+            check_scoring_the_file(repo_root, root, uri, res)
         if "evaluate.segmentation=clusters" in extra:  # objects found from the cloud alone stood for the stored ones
             seg = res["segmentation"]
             assert seg["objects"] > 0 and seg["clusters"] > 0 and seg["missed"] < seg["objects"], seg
     assert len(client.search_runs([exp.experiment_id])) == before + tracked  # one MLflow run each protocol
+
+
+def check_scoring_the_file(repo_root, root, uri: str, res: dict) -> None:
+    """`flows.evaluate --grasps FILE` on the grasp file an evaluation wrote: the same figures, no
+    model run; a file with a grasp on an object the view lacks: one line naming the grasp."""
+    import json
+
+    import numpy as np
+
+    out = root / "scored-again.json"
+    r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--grasps",
+                        res["grasps_file"], "--data-dir", str(root), "--tracking-uri", uri, "--out", str(out), *FEW],
+                       cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    again = json.loads(out.read_text())
+    for key in ("method", "success_rate", "completion_rate", "attempts", "objects", "views", "outcomes", "per_type",
+                "interpenetration_cm3", "penetration_mm", "epsilon"):
+        assert again[key] == res[key], key
+    assert again["time_per_view_s"] == res["time_per_view_s"]  # the method's time, as the file recorded it
+    with np.load(res["grasps_file"]) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["object_index"] = arrays["object_index"] + 50
+    np.savez(root / "bad-grasps.npz", **arrays)
+    r = subprocess.run([sys.executable, "-m", "flows.evaluate", "--config", "conf/smoke.yaml", "--grasps",
+                        str(root / "bad-grasps.npz"), "--data-dir", str(root), "--tracking-uri", uri, *FEW],
+                       cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and "bad-grasps.npz: grasp 0 is sent to object" in lines[-1], r.stderr[-2000:]
 
 
 def check_protocols(res: dict) -> None:
