@@ -1,9 +1,9 @@
 """How good are a method's candidates on test scenes, and how close does its ranking come to a perfect one?
 
-    python -m flows.evaluate --seed 0 --scenes 10 --set evaluate.per_object=16 --out wide.json
+    python -m flows.evaluate --seed 0 --scenes 10 --set selection.per_object=16 --out wide.json
     python -m benchmarks.candidate_quality wide.json [--top 2]
 
-Scores a grasps file, never a model: an evaluation run with a wide ``evaluate.per_object`` (the
+Scores a grasps file, never a model: an evaluation run with a wide ``selection.per_object`` (the
 best K per (view, object) pair after the cloud checks, in the method's own rank order, every one
 executed) says, per pair, which of its candidates lift. From that file:
 
@@ -64,7 +64,7 @@ def lift_again(out: dict, grasps: dict, count: int, seed: int, table_half_extent
 
 def main() -> None:
     p = common.parser(__doc__, config=False, data_dir=None)
-    p.add_argument("results", help="an evaluation's JSON (flows.evaluate --out) run with a wide evaluate.per_object")
+    p.add_argument("results", help="an evaluation's JSON (flows.evaluate --out) run with a wide selection.per_object")
     p.add_argument("--top", type=int, default=2, help="grasps per pair the ranked and perfect rows send (paper: 2)")
     p.add_argument("--again", type=int, default=0, metavar="N",
                    help="execute the first N lifted candidates once more under a small pose error and friction 0.5-1")
@@ -72,10 +72,10 @@ def main() -> None:
     args = p.parse_args()
     out, grasps = read_results(args.results)
     names = list(out["per_type"])
-    per_object = out.get("evaluate", {}).get("per_object")
+    per_object = out.get("selection", out.get("evaluate", {})).get("per_object")  # "evaluate": before the split
     if per_object is not None and per_object <= args.top:
-        raise SystemExit(f"{args.results}: evaluate.per_object={per_object} leaves no ranking to judge; run the "
-                         f"evaluation with --set evaluate.per_object=16 (more than --top {args.top})")
+        raise SystemExit(f"{args.results}: selection.per_object={per_object} leaves no ranking to judge; run the "
+                         f"evaluation with --set selection.per_object=16 (more than --top {args.top})")
     f = candidate_figures(grasps, int(out["objects"]), args.top, names)
     pct = lambda x: f"{100 * x:.1f}%"  # noqa: E731
     print(f"{Path(args.results).name}: {f['candidates']} candidates in {f['pairs_with_candidate']} of {f['pairs']} "

@@ -52,7 +52,7 @@ def main() -> None:
     library = ObjectLibrary(library_root)
     predictor = GraspPredictor.from_checkpoint(a.checkpoint, device="cpu", min_score=0.02, max_candidates=10000,
                                                top_bins=2)
-    sampler = cloud_sampler(hand, cfg.evaluate.sampler_per_object, cfg.grasps.depths, cfg.grasps.types,
+    sampler = cloud_sampler(hand, cfg.selection.sampler_per_object, cfg.grasps.depths, cfg.grasps.types,
                             cfg.scenes.max_approach_tilt, cfg.run.seed)
     oracle = oracle_method()
     rng = np.random.default_rng(cfg.run.seed)

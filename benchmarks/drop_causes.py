@@ -142,7 +142,7 @@ def main() -> None:
         return on_stall, trace.record
 
     t0 = time.perf_counter()
-    result = score_views(store, propose_views(store, indices, propose, cfg.evaluate.per_object), hand, library,
+    result = score_views(store, propose_views(store, indices, propose, cfg.selection.per_object), hand, library,
                          cfg.scenes.table_half_extent, mode=cfg.evaluate.mode, observe=observe)
     att = result.attempts
     rows = []

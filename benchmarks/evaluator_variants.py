@@ -19,7 +19,7 @@ Each variant is ``NAME="key=value key=value"`` (``--set`` overrides of the train
 checkpoint (``<data-dir>/models/variants/<name>.pt``) and each evaluation's results
 (``<data-dir>/eval/variants/<name>-<layout>-refine<k>.json``) are kept: a rerun skips what is
 done. The evaluations run ``hgc evaluate --seed S --scenes N`` with the variant as
-``evaluate.evaluator_checkpoint`` (approach mode, top 2 per object). Prints one row per
+``selection.evaluator_checkpoint`` (approach mode, top 2 per object). Prints one row per
 (variant, layout, refinement) with SR / CR, 95% intervals, attempts and MLflow run ids, and
 per-type SR; ends with one JSON line (also written to ``--out``).
 """
@@ -91,7 +91,7 @@ def main() -> None:
     p.add_argument("--seed", type=int, required=True, help="the new test scenes' seed (not 0 or 7)")
     p.add_argument("--scenes", type=int, default=10)
     p.add_argument("--layouts", default="dense,structured")
-    p.add_argument("--refine", default="0", help="evaluate.refine_samples values, e.g. 0,16")
+    p.add_argument("--refine", default="0", help="selection.refine_samples values, e.g. 0,16")
     p.add_argument("--checkpoint", default=None,
                    help="the HGC-Net checkpoint every evaluation proposes with (default: shipped)")
     p.add_argument("--tag", default="", help="prefix of every row's name and result file (e.g. the HGC-Net used)")
@@ -127,7 +127,7 @@ def main() -> None:
         ckpt = Path(a.data_dir) / "models" / "variants" / f"{label}.pt"
         if sets is not None and not ckpt.is_file():
             run([hgc, "train-evaluator", *shared, "--out", str(ckpt), *sum((["--set", s] for s in sets), [])])
-        chosen = ["--set", f"evaluate.evaluator_checkpoint={ckpt}"] if sets is not None else []
+        chosen = ["--set", f"selection.evaluator_checkpoint={ckpt}"] if sets is not None else []
         for layout in a.layouts.split(","):
             for k in (int(x) for x in a.refine.split(",")):
                 res = Path(a.data_dir) / "eval" / "variants" / f"{a.tag}{label}-{layout}-refine{k}.json"
@@ -135,7 +135,7 @@ def main() -> None:
                     run([hgc, "evaluate", *shared, "--seed", str(a.seed), "--scenes", str(a.scenes), "--out", str(res),
                          *(["--checkpoint", a.checkpoint] if a.checkpoint else []),
                          "--set", f"scenes.layout={layout}", *chosen,
-                         "--set", f"evaluate.refine_samples={k}", "--set", "evaluate.pictures=0",
+                         "--set", f"selection.refine_samples={k}", "--set", "evaluate.pictures=0",
                          "--set", "evaluate.replays=false"])
                 out = json.loads(res.read_text())
                 rows.append({"variant": a.tag + label, "share": share, "layout": layout, "refine": k,

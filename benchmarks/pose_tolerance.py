@@ -74,7 +74,7 @@ def main() -> None:
     rows_wanted = [p for p in PERTURBATIONS if args.only is None or p[1] in args.only or p[2] == 0.0]
     for label, kind, amount in rows_wanted:
         propose = perturbed_method(oracle_method(), kind, amount, args.seed)
-        result = score_views(store, propose_views(store, indices, propose, cfg.evaluate.per_object), hand, library,
+        result = score_views(store, propose_views(store, indices, propose, cfg.selection.per_object), hand, library,
                              cfg.scenes.table_half_extent, mode=cfg.evaluate.mode)
         att = result.attempts
         ok = sum(a.success for a in att)

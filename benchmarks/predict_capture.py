@@ -33,7 +33,7 @@ def main() -> None:
     d = Path(a.capture)
     camera = CameraInput(d / "depth.png", str(d / "intrinsics.json"),
                          workspace_mask=d / "workspace_mask.png" if (d / "workspace_mask.png").is_file() else None)
-    predictor, scorer, hand = evaluation_predictor(None, cfg.evaluate), evaluation_scorer(cfg.evaluate), load_hand()
+    predictor, scorer, hand = evaluation_predictor(None, cfg.selection), evaluation_scorer(cfg.selection), load_hand()
     times: dict[str, list[float]] = {"cloud": [], "objects": [], "selection": []}
     for r in range(a.repeats + 1):  # the first is the warm-up
         seen = grasps_from_camera(cfg, camera, predictor, scorer, hand)

@@ -1,10 +1,10 @@
 """Time per view to propose: the evaluation's whole selection (candidates, evaluator, cloud checks).
 
-    python -m benchmarks.selection [--data-dir data] [--views 8] [--set evaluate.ranker=evaluator ...]
+    python -m benchmarks.selection [--data-dir data] [--views 8] [--set selection.ranker=evaluator ...]
 
-Runs the selection ``flows.evaluate`` sends to MuJoCo (``hgc.selection.methods.hgc_method_from_config``)
+Runs the selection ``flows.evaluate`` sends to MuJoCo (``hgc.selection.methods.hgc_method``)
 on the first ``--views`` stored test views, with the shipped HGC-Net unless ``--checkpoint``
-and the evaluator of ``evaluate.evaluator_checkpoint`` (the shipped one when empty). Nothing
+and the evaluator of ``selection.evaluator_checkpoint`` (the shipped one when empty). Nothing
 is executed. Prints per view the seconds and the grasps returned, the median, and ends with
 one JSON line (``time_per_view_s`` = the median).
 """
@@ -20,7 +20,7 @@ import torch
 from benchmarks import common
 from hgc.hand import load_hand
 from hgc.io.scenes import stored_views
-from hgc.selection.methods import evaluation_predictor, evaluation_scorer, hgc_method_from_config
+from hgc.selection.methods import evaluation_predictor, evaluation_scorer, hgc_method, selection_sampler
 
 
 def main() -> None:
@@ -31,9 +31,10 @@ def main() -> None:
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     cfg = common.config_of(a)
-    ev = cfg.evaluate
+    ev = cfg.selection
     hand = load_hand(cfg.hand.name)
-    propose = hgc_method_from_config(evaluation_predictor(a.checkpoint, ev), hand, cfg, evaluation_scorer(ev))
+    propose = hgc_method(evaluation_predictor(a.checkpoint, ev), hand, ev, selection_sampler(hand, cfg),
+                         evaluation_scorer(ev))
     store, indices = stored_views(a.data_dir, "test")
     views = [store.view(i) for i in indices[:a.views]]
     propose(views[0])  # warm-up

@@ -1,12 +1,12 @@
 """The evaluator's calibration per grasp type on the grasps the selection really sends.
 
-    python -m benchmarks.type_bias [--data-dir data] [--set evaluate.evaluator_checkpoint=...]
+    python -m benchmarks.type_bias [--data-dir data] [--set selection.evaluator_checkpoint=...]
 
 Runs the evaluation's selection (``evaluate.*``, the ranker's ``type_bias`` set to 0) on the
 held-out train scenes (the last ``evaluator.val_scenes``: never trained on, never test scenes),
 executes its picks in MuJoCo, and prints per type the mean P(lift) against the share lifted,
 then the per-type log-odds bias that calibrates them (``hgc.selection.ranking.fit_type_bias``), as
-the ``--set evaluate.type_bias=[...]`` to pass. Ends with one JSON line.
+the ``--set selection.type_bias=[...]`` to pass. Ends with one JSON line.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from hgc.eval.protocol import score_views
 from hgc.hand import load_hand
 from hgc.io import SceneStore
 from hgc.objects import ObjectLibrary
-from hgc.selection.methods import evaluation_predictor, evaluation_scorer, hgc_method_from_config
+from hgc.selection.methods import evaluation_predictor, evaluation_scorer, hgc_method, selection_sampler
 from hgc.selection.proposals import propose_views
 from hgc.selection.ranking import fit_type_bias
 from hgc.train.loop import split_views
@@ -31,13 +31,14 @@ def main() -> None:
     p = common.parser(__doc__)
     p.add_argument("--checkpoint", default=None)
     a = p.parse_args()
-    cfg = load_config(a.config, [*a.overrides, "evaluate.ranker=evaluator", "evaluate.type_bias=[0, 0, 0, 0, 0]"])
-    ev = cfg.evaluate
+    cfg = load_config(a.config, [*a.overrides, "selection.ranker=evaluator", "selection.type_bias=[0, 0, 0, 0, 0]"])
+    ev, sel = cfg.evaluate, cfg.selection
     hand = load_hand(cfg.hand.name)
-    select = hgc_method_from_config(evaluation_predictor(a.checkpoint, ev), hand, cfg, evaluation_scorer(ev))
+    select = hgc_method(evaluation_predictor(a.checkpoint, sel), hand, sel, selection_sampler(hand, cfg),
+                        evaluation_scorer(sel))
     store = SceneStore(a.data_dir, "train")
     _, val = split_views(store, cfg.evaluator.val_scenes)
-    result = score_views(store, propose_views(store, val, select, ev.per_object), hand, ObjectLibrary(a.data_dir),
+    result = score_views(store, propose_views(store, val, select, sel.per_object), hand, ObjectLibrary(a.data_dir),
                          cfg.scenes.table_half_extent, mode=ev.mode, friction=ev.friction)
     att = [x for x in result.attempts if x.score > 0]  # the fallback's unscored grasps carry score 0
     prob = np.array([x.score for x in att])
@@ -50,7 +51,7 @@ def main() -> None:
             print(f"{name:<20} {m.sum():>4} attempts: mean P(lift) {prob[m].mean():.3f}, "
                   f"lifted {lifted[m].mean():.3f}, bias {bias[t]:+.3f}")
     print(f"{len(att)} attempts on {len(val)} held-out train views, SR {lifted.mean():.3f}")
-    print("--set evaluate.type_bias=[" + ", ".join(f"{b:.2f}" for b in bias) + "]")
+    print("--set selection.type_bias=[" + ", ".join(f"{b:.2f}" for b in bias) + "]")
     print(json.dumps({"type_bias": [round(float(b), 3) for b in bias], "attempts": len(att),
                       "success_rate": float(lifted.mean()) if len(att) else 0.0}))
 

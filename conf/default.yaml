@@ -99,11 +99,19 @@ train:
   init_from: ""             # fine-tune from a checkpoint's weights (a path or "shipped"); "" = from scratch
   threads: 2
   device: auto
-evaluate:
-  per_object: 2            # grasps executed per object and view (paper: top 2)
+evaluate:                  # the benchmark in MuJoCo (python -m flows.evaluate)
   scenes: 5                # test scenes the main job (and flows.evaluate without --scenes) uses; 0 = all
   mode: approach           # approach_staircase: the execution before the smooth arm; placed: the paper's looser mode (no approach); paper_sim: placed in the paper's simulator (calibration); dexgraspbench: its triple and force test
   friction: null           # sliding friction of hand and objects (null: as built, 1.0, or the protocol's)
+  segmentation: simulator  # objects for the per-object choice: simulator (stored) or clusters (from the cloud: plane + DBSCAN, the segmentation section)
+  graspit_proposals: 360   # per scene (paper: 360)
+  graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)
+  clearing_scenes: 2       # per (layout, object count)
+  clearing_counts: [4, 8, 12]
+  pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run
+  replays: true            # GIFs of the first lifted and first dropped (or failed) attempt into the MLflow run (hgc replay: any)
+selection:                 # the grasp selection of the evaluation and hgc predict: candidates -> ranker -> cloud checks -> top per_object
+  per_object: 2            # grasps executed per object and view (paper: top 2)
   pregrasp_check: true     # drop HGC-Net grasps whose open hand at the pre-grasp pose holds cloud points
   pregrasp_clearance: 0.002
   sweep_check: true        # also the way in and the closed hand, against the table and other objects
@@ -115,27 +123,21 @@ evaluate:
   top_bins: 1              # the evaluation's model.top_bins
   joint_head: true         # false: ignore the predicted joints, close toward the final preset (ablation)
   candidates: hgc          # hgc (HGC-Net's grasps), sampler (cloud-only Eq. 1 candidates), both
+  sampler_per_object: 96   # cloud-sampler candidates per seen object
   ranker: evaluator        # evaluator (the grasp evaluator's P(lift)) or score (HGC-Net's graspable probability: the paper's)
   evaluator_checkpoint: "" # path or models:/NAME/VERSION; "" = the shipped one (the main job: its own)
   rank_per_object: 48      # candidates per object and source the evaluator scores
+  rank_fallback: true      # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
   type_bias: [0.0, 0.0, 0.0, 0.0, 0.0]  # per-type log-odds on the evaluator's P(lift) (benchmarks/type_bias.py)
   refine_samples: 0        # > 0: a local search around the best refine_top grasps per object by P(lift) (hgc/selection/refinement.py)
   refine_inplane: 0        # > 1: the best refine_top grasps per object also tried at this many in-plane angles (12 = every 30 deg)
   refine_top: 4
   refine_shift: 0.005      # m, the largest shift of a variant
   refine_turn_deg: 5.0     # the largest turn of a variant
-  rank_fallback: true      # the unscored rest follows the scored candidates (objects whose scored ones all fail the checks)
-  segmentation: simulator  # objects for the per-object choice: simulator (stored) or clusters (from the cloud: plane + DBSCAN)
+segmentation:              # objects from the cloud alone (hgc predict; the evaluation with evaluate.segmentation: clusters)
   table_distance: 0.006    # m above the fitted table plane that is still table (clusters)
   cluster_radius: 0.006    # m, DBSCAN neighbourhood (clusters)
   cluster_split: 0.14      # m: longer clusters (touching objects) are cut by k-means; 0 = never
-  sampler_per_object: 96   # cloud-sampler candidates per seen object
-  graspit_proposals: 360   # per scene (paper: 360)
-  graspit_steps: 200       # SA steps per proposal (GraspIt!: 75K; here ~450 = the paper's 40 s per scene)
-  clearing_scenes: 2       # per (layout, object count)
-  clearing_counts: [4, 8, 12]
-  pictures: 1              # views whose grasps are drawn (PNG, GLB, PLY) into the MLflow run
-  replays: true            # GIFs of the first lifted and first dropped (or failed) attempt into the MLflow run (hgc replay: any)
 evaluator:                 # the grasp evaluator: P(lift | cloud around a grasp, type) (python -m flows.train_evaluator)
   num_points: 128          # cloud points per grasp's hand-frame crop
   width: 128

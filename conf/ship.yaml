@@ -9,7 +9,7 @@
 evaluator:
   rounds: 2                # rounds on its own mistakes (docs/evaluator.md), 12 train scenes each
   threads: 1               # the rounds were run beside another job
-evaluate:
+selection:
   candidates: both         # the rounds execute the pooled candidates' picks
 # Evaluating with the shipped evaluator: its per-type calibration on the selection's own grasps
-# (benchmarks/type_bias.py) is --set evaluate.type_bias=[0.47,0,-0.55,0,-0.92] (docs/results.md).
+# (benchmarks/type_bias.py) is --set selection.type_bias=[0.47,0,-0.55,0,-0.92] (docs/results.md).

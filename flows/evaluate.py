@@ -7,14 +7,16 @@
 
 The scenes (``hgc.eval.scene_choice``): the stored test split, or new scenes of the library's
 test objects built from ``--seed``, or of the meshes in ``--objects-dir``. The method proposes
-first: per view and object its best ``evaluate.per_object`` grasps go into a grasp file
+first: per view and object its best ``selection.per_object`` grasps go into a grasp file
 (``hgc.selection.proposals``, ``hgc.eval.grasp_file``); then each protocol scores that file
 (``hgc.eval.protocol``; several modes and frictions judge the same grasps, ``hgc.eval.sweep``),
 never the method. ``--grasps FILE`` scores a file written elsewhere (another method's, on the
 same scenes) the same way. Prints a table
-(``hgc.eval.report``), writes JSON, the grasps as DexGraspBench triples (``hgc.eval.export``),
-pictures and replays (``hgc.viz``), and logs one MLflow run per protocol (experiment
-``hgc-evaluate``). ``--clearing`` runs the sequential clearing mode (``hgc.eval.clearing``).
+(``hgc.eval.report``), writes JSON (with the settings it ran with: the ``evaluate`` and
+``selection`` sections under their names, ``segmentation``'s as ``segmentation_settings``), the
+grasps as DexGraspBench triples (``hgc.eval.export``), pictures and replays (``hgc.viz``), and
+logs one MLflow run per protocol (experiment ``hgc-evaluate``). ``--clearing`` runs the
+sequential clearing mode (``hgc.eval.clearing``).
 What every figure means: docs/evaluation.md.
 """
 
@@ -45,6 +47,21 @@ from hgc.tracking import DEFAULT_TRACKING_URI, local_checkpoint, log_results
 
 EXPERIMENT = "hgc-evaluate"
 READS = (OBJECTS_DIR, f"{SCENES_DIR}/test", BENCHMARKS_DIR)  # what an evaluation reads of the data directory
+# The config sections an evaluation runs with, recorded as its MLflow run's params and in its JSON.
+RECORDED_SECTIONS = ("evaluate", "selection", "segmentation")
+# ... in the JSON under these keys: its "segmentation" holds the clusters' figures (hgc.eval.protocol).
+RESULTS_KEYS = {"evaluate": "evaluate", "selection": "selection", "segmentation": "segmentation_settings"}
+
+
+def recorded_settings(cfg: Config) -> dict[str, dict]:
+    """Section -> its settings, for every section an evaluation runs with (MLflow params)."""
+    tree = cfg.to_dict()
+    return {section: tree[section] for section in RECORDED_SECTIONS}
+
+
+def results_settings(settings: dict[str, dict]) -> dict[str, dict]:
+    """:func:`recorded_settings` under the keys of the results JSON (:data:`RESULTS_KEYS`)."""
+    return {RESULTS_KEYS[section]: values for section, values in settings.items()}
 
 
 @task
@@ -63,7 +80,7 @@ def label_if_needed(cfg: Config, scene_root: str, library_root: str, method: str
 @task(task_run_name="propose-{method}")
 def propose_task(cfg: Config, scene_root: str, library_root: str, method: str, checkpoint: str | None,
                  scenes: int | None, seed: int, grasps_path: str) -> str:
-    """The method on every evaluated view: its best ``evaluate.per_object`` grasps per object (or
+    """The method on every evaluated view: its best ``selection.per_object`` grasps per object (or
     cluster), written as a grasp file (``hgc.eval.grasp_file``); returns its path."""
     from hgc.eval.grasp_file import target_poses, write_grasp_file
     from hgc.selection.methods import view_segmenter
@@ -72,8 +89,8 @@ def propose_task(cfg: Config, scene_root: str, library_root: str, method: str, c
     hand = load_hand(cfg.hand.name)
     store, indices = evaluation_views(scene_root, scenes)
     propose = make_method(cfg, method, checkpoint, ObjectLibrary(library_root), seed)
-    proposals = propose_views(store, indices, propose, cfg.evaluate.per_object,
-                              segment=view_segmenter(cfg.evaluate, cfg.run.seed), log=print, method=method)
+    proposals = propose_views(store, indices, propose, cfg.selection.per_object,
+                              segment=view_segmenter(cfg, cfg.run.seed), log=print, method=method)
     return str(write_grasp_file(grasps_path, hand, proposals, target_poses(store, proposals)))
 
 
@@ -108,7 +125,7 @@ def pictures_task(cfg: Config, scene_root: str, library_root: str, proposals, sc
 
     hand = load_hand(cfg.hand.name)
     store, indices = evaluation_views(scene_root, scenes)
-    segment = view_segmenter(cfg.evaluate, cfg.run.seed)  # the clusters the method saw, drawn instead of objects
+    segment = view_segmenter(cfg, cfg.run.seed)  # the clusters the method saw, drawn instead of objects
     paths = []
     for i in indices[:cfg.evaluate.pictures]:
         view = store.view(i)
@@ -182,19 +199,19 @@ def evaluate_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
     if export:
         outs[0]["grasps_file"] = export_task(cfg, export, proposals, result.attempts)
     storage.push(location, location.local / BENCHMARKS_DIR, export, pictures_dir)  # those written in the data dir
-    settings = cfg.to_dict()["evaluate"]  # what it ran with (the planner's budget, ...)
+    settings = recorded_settings(cfg)  # what it ran with: the planner's budget, the selection, the clusters
     for n, out in enumerate(outs):
         if labelled:
             out["labelled_scene_root"] = labelled
         out["scene_root"] = str(Path(scene_root).resolve())  # what hgc replay rebuilds an attempt's scene from
         out["library_root"] = str(Path(library_root).resolve())
         out["table_half_extent"] = cfg.scenes.table_half_extent
-        out["evaluate"] = settings
+        out.update(results_settings(settings))
         params = {"method": out["method"], "checkpoint": checkpoint or "shipped", "grasps": given or "",
                   "scenes": out["scenes"],
                   "views": out["views"], "seed": method_seed, "data.dir": data_dir, "objects_dir": objects_dir or "",
                   "mode": out["mode"], "friction": out["friction"] if out["friction"] is not None else "as built",
-                  "evaluate": settings}
+                  **settings}
         files = [] if n else ([(export, None)] if export else []) + [(p, "pictures") for p in out.get("pictures", [])] \
             + [(p, "replays") for p in out.get("replays", [])]
         out["mlflow_run_id"] = track_task(tracking_uri, method, params, out, files)
@@ -211,7 +228,7 @@ def clearing_flow(cfg: Config, data_dir: str = "data", method: str = "hgc", chec
     location = storage.pulled(data_dir, OBJECTS_DIR)  # a remote data_dir: work on its local mirror
     out = clearing_task(cfg, str(location.local), method, checkpoint, seed)
     params = {"method": method, "checkpoint": checkpoint or "shipped", "seed": seed, "data.dir": data_dir,
-              "mode": "clearing", "evaluate": cfg.to_dict()["evaluate"]}
+              "mode": "clearing", **recorded_settings(cfg)}
     out["mlflow_run_id"] = track_task(tracking_uri, method, params, out, [])
     return out
 
@@ -233,9 +250,9 @@ def main(args: StageArgs) -> None:
         # fail before the flow when there is nothing to evaluate
         stored, _ = evaluation_views(str(args.data_dir), scene_count(cfg, x.scenes))
     checkpoint = local_checkpoint(x.checkpoint, args.tracking_uri)
-    # evaluate.evaluator_checkpoint: the same conventions
-    cfg = cfg.replace(evaluate=cfg.evaluate.replace(
-        evaluator_checkpoint=local_checkpoint(cfg.evaluate.evaluator_checkpoint, args.tracking_uri)))
+    # selection.evaluator_checkpoint: the same conventions
+    cfg = cfg.replace(selection=cfg.selection.replace(
+        evaluator_checkpoint=local_checkpoint(cfg.selection.evaluator_checkpoint, args.tracking_uri)))
     if x.clearing:
         seed = cfg.run.seed if x.seed is None else x.seed
         out = clearing_flow(cfg, args.data_url, x.method, checkpoint, seed, args.tracking_uri)

@@ -23,18 +23,21 @@ from flows.options import run_main
 
 # command -> (flows module, config sections it reads, one line of help)
 COMMANDS: dict[str, tuple[str, tuple[str, ...], str]] = {
-    "run": ("flows.pipeline", ("run", "hand", "objects", "grasps", "scenes", "model", "train", "evaluator", "evaluate"),
+    "run": ("flows.pipeline", ("run", "hand", "objects", "grasps", "scenes", "model", "train", "evaluator", "evaluate",
+                               "selection", "segmentation"),
             "the main job: every stage end to end, then the evaluation"),
     "objects": ("flows.objects", ("run", "objects"), "build the object library"),
     "grasps": ("flows.grasps", ("run", "hand", "grasps"), "simulate single-object grasps in MuJoCo"),
     "scenes": ("flows.scenes", ("run", "hand", "scenes"), "drop cluttered scenes, render depth views, label them"),
     "train": ("flows.train", ("run", "model", "train"), "train HGC-Net (MLflow run)"),
-    "train-evaluator": ("flows.train_evaluator", ("run", "evaluator", "evaluate"),
+    "train-evaluator": ("flows.train_evaluator", ("run", "evaluator", "evaluate", "selection"),
                         "train the grasp evaluator on every in-scene execution (MLflow run)"),
-    "generator-trials": ("flows.generator_trials", ("run", "hand", "scenes", "evaluator", "evaluate"),
+    "generator-trials": ("flows.generator_trials", ("run", "hand", "scenes", "evaluator", "evaluate", "selection"),
                          "execute HGC-Net's own candidates in the training scenes (the evaluator's data)"),
-    "evaluate": ("flows.evaluate", ("run", "hand", "evaluate"), "evaluate a method in MuJoCo (MLflow run)"),
-    "predict": ("flows.predict", ("hand", "scenes", "evaluate"), "grasps from a depth image, intrinsics, camera pose"),
+    "evaluate": ("flows.evaluate", ("run", "hand", "evaluate", "selection", "segmentation"),
+                 "evaluate a method in MuJoCo (MLflow run)"),
+    "predict": ("flows.predict", ("hand", "scenes", "selection", "segmentation"),
+                "grasps from a depth image, intrinsics, camera pose"),
     "replay": ("flows.replay", ("hand", "scenes"), "execute one evaluation attempt again and write it as a GIF"),
     "serve": ("flows.serve", ("run",), "serve every flow as a Prefect deployment"),
 }

@@ -107,8 +107,8 @@ def pipeline_flow(cfg: Config = Config(), data_dir: str = "data",  # noqa: B008 
     else:
         judged = train_evaluator_flow(cfg, data_dir, str(evaluator), tracking_uri, str(checkpoint))
         stage("train_evaluator", "done", t, evaluator_figures(judged))
-    if cfg.evaluate.ranker == "evaluator" and not cfg.evaluate.evaluator_checkpoint:  # the main job's own
-        cfg = cfg.replace(evaluate=cfg.evaluate.replace(evaluator_checkpoint=str(evaluator)))
+    if cfg.selection.ranker == "evaluator" and not cfg.selection.evaluator_checkpoint:  # the main job's own
+        cfg = cfg.replace(selection=cfg.selection.replace(evaluator_checkpoint=str(evaluator)))
 
     t = time.perf_counter()
     evaluation = stored_evaluation(cfg, local, checkpoint)

@@ -77,25 +77,27 @@ def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, c
 
     The objects are the clusters found in the cloud (those taller than ``camera.max_height`` or
     floating over the table left out and listed), or the labels of ``camera.segmentation``. The
-    selection is ``flows.evaluate``'s (``hgc.selection.cloud_selection``, the ``evaluate`` section):
-    the ranked grasps are those that passed the cloud checks, the best ``evaluate.per_object`` per
+    selection is ``flows.evaluate``'s (``hgc.selection.cloud_selection``, the ``selection`` section; the
+    clusters: the ``segmentation`` section):
+    the ranked grasps are those that passed the cloud checks, the best ``selection.per_object`` per
     object; those a check refused are listed apart (``rejected``) with the check they failed.
     top: ranked grasps drawn (all are written).
     """
     from hgc.eval.grasp_file import write_grasp_file
     from hgc.hand import load_hand
     from hgc.io.atomic import write_json
-    from hgc.selection.from_camera import grasps_from_camera
+    from hgc.selection.from_camera import grasps_from_camera, read_camera
     from hgc.selection.methods import evaluation_predictor, evaluation_scorer
     from hgc.viz.camera_picture import base_image, camera_picture, draw_on_image
     from hgc.viz.hand_render import cloud_hands_picture
 
-    ev, device = cfg.evaluate, cfg.train.device
+    sel, device = cfg.selection, cfg.train.device
     hand = load_hand(cfg.hand.name)
+    frames = read_camera(camera)  # a bad file stops before the models load
     t0 = time.perf_counter()
-    predictor, scorer = evaluation_predictor(checkpoint, ev, device), evaluation_scorer(ev, device)
+    predictor, scorer = evaluation_predictor(checkpoint, sel, device), evaluation_scorer(sel, device)
     models_s = time.perf_counter() - t0
-    seen = grasps_from_camera(cfg, camera, predictor, scorer, hand, seed)
+    seen = grasps_from_camera(cfg, camera, predictor, scorer, hand, seed, frames)
     image, intr, color, labels, source, left_out = (seen.depth, seen.intrinsics, seen.color, seen.labels, seen.source,
                                                     seen.left_out)
     cc, chosen = seen.cloud, seen.selection
@@ -135,11 +137,11 @@ def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, c
               "camera_pose_source": cc.pose_source, "camera_to_table": np.round(pose, 6).tolist(),
               "color": str(camera.color) if camera.color else None, "workspace": camera.workspace,
               "workspace_mask": str(camera.workspace_mask) if camera.workspace_mask else None,
-              "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "objects": source,
+              "checkpoint": checkpoint or "shipped", "points": int(len(cloud)), "tiles": seen.tiles, "objects": source,
               "left_out": left_out, "max_height": camera.max_height,
-              "ranker": ev.ranker,
-              "checks": {"pregrasp": ev.pregrasp_check, "sweep": ev.pregrasp_check and ev.sweep_check},
-              "per_object": ev.per_object, "candidates_total": len(chosen.candidates), "grasps_total": k,
+              "ranker": sel.ranker,
+              "checks": {"pregrasp": sel.pregrasp_check, "sweep": sel.pregrasp_check and sel.sweep_check},
+              "per_object": sel.per_object, "candidates_total": len(chosen.candidates), "grasps_total": k,
               "frame": "table (camera_pose's target frame), m, quaternions w x y z", "triples": str(npz),
               "picture": str(picture), "picture_3d": str(three_d),
               "seconds": {"cloud_and_objects": round(seen.seconds["cloud"] + seen.seconds["objects"], 3),
@@ -157,14 +159,14 @@ def predict_flow(cfg: Config, depth: str, intrinsics: str, camera_pose: str = AU
                  max_height: float = MAX_HEIGHT) -> dict:
     """:func:`predict_depth` as a Prefect flow (a deployment of ``flows.serve``)."""
     cfg = with_served(cfg)  # a served run's --param cfg=... on top of the served config
-    camera = CameraInput(depth, intrinsics, camera_pose, color, depth_scale, tuple(centre) if centre else (0.0, 0.0),
+    camera = CameraInput(depth, intrinsics, camera_pose, color, depth_scale, tuple(centre) if centre else None,
                          workspace, workspace_mask, segmentation, max_height)
     return predict_depth(cfg, camera, out, checkpoint, top, seed)
 
 
-def _centre(text: str | None) -> tuple[float, float]:
+def _centre(text: str | None) -> tuple[float, float] | None:
     if not text:
-        return (0.0, 0.0)
+        return None
     try:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
@@ -216,7 +218,8 @@ def build_parser():
     p.add_argument("--checkpoint", default=None, help="checkpoint path or models:/NAME/VERSION (default: shipped)")
     p.add_argument("--out", default=OUT_DIR, help=f"folder for grasps.json, grasps.npz, grasps.png (default {OUT_DIR})")
     p.add_argument("--top", type=int, default=TOP, help=f"grasps printed, checked and drawn (default {TOP})")
-    p.add_argument("--workspace-centre", default=None, help="x,y (m, table frame) of the 45 x 45 cm crop (default 0,0)")
+    p.add_argument("--workspace-centre", default=None, help="x,y (m, table frame): keep only the 45 x 45 cm square "
+                   "around it (default: the whole table the camera sees, in the scenes.workspace cube)")
     p.add_argument("--segmentation", default=None,
                    help="object ids per pixel of the depth image (.png 8/16-bit or .npy, 0 = no object); "
                         "default: clusters found in the cloud")

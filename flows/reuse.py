@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from flows.train import default_out
-from hgc.config import Config, config_from_dict
+from hgc.config import Config, config_from_dict, move_old_keys
 from hgc.model.checkpoint import load_checkpoint
 from hgc.train.loop import last_path_for
 
@@ -37,7 +37,8 @@ def _same_training(stored: dict, cfg: Config) -> bool:
     """A checkpoint's config (filled with today's defaults) trains what ``cfg`` trains."""
     stored = {**stored, "model": {"inplane_reference": LEGACY_INPLANE_REFERENCE, **stored.get("model", {})}}
     mine, theirs = made_by(cfg), made_by(config_from_dict(stored))
-    mine.pop("evaluate"), theirs.pop("evaluate")
+    for section in ("evaluate", "selection", "segmentation"):  # what the evaluation does, not the training
+        mine.pop(section), theirs.pop(section)
     return mine == theirs
 
 
@@ -65,18 +66,19 @@ def stored_evaluation(cfg: Config, data_dir: str, checkpoint: Path) -> dict | No
         return None
     out = json.loads(path.read_text())
     made = out.get("made_by", {})
-    same = (made.get("checkpoint_sha256") == file_digest(checkpoint) and made.get("config") == made_by(cfg)
+    stored = move_old_keys(made.get("config") or {})  # written before a key moved: where it is now
+    same = (made.get("checkpoint_sha256") == file_digest(checkpoint) and stored == made_by(cfg)
             and made.get("evaluator_sha256") == evaluator_digest(cfg))
     return out if same else None
 
 
 def evaluator_digest(cfg: Config) -> str | None:
     """The digest of the evaluator an evaluation ranks by (None: it ranks by HGC-Net's score)."""
-    if cfg.evaluate.ranker != "evaluator":
+    if cfg.selection.ranker != "evaluator":
         return None
     from hgc.model.evaluator_scorer import SHIPPED_EVALUATOR
 
-    return file_digest(Path(cfg.evaluate.evaluator_checkpoint or SHIPPED_EVALUATOR))
+    return file_digest(Path(cfg.selection.evaluator_checkpoint or SHIPPED_EVALUATOR))
 
 
 def evaluator_finished(cfg: Config, path: Path) -> bool:

@@ -33,6 +33,18 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _healthy(api_url: str) -> bool:
+    """A Prefect server answers its health check at ``api_url`` (as flows.serve.healthy; the tests
+    outside tests/flows/ import nothing of flows)."""
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(f"{api_url.rstrip('/')}/health", timeout=2) as r:
+            return r.status == 200
+    except OSError:
+        return False
+
+
 @pytest.fixture(scope="session")
 def prefect_api():
     """A real local Prefect server for the flow tests (one start-up for the whole session).
@@ -45,15 +57,13 @@ def prefect_api():
     import sys
     import time
 
-    from flows.serve import healthy
-
     port = _free_port()
     url = f"http://127.0.0.1:{port}/api"
     log = open(os.path.join(os.environ["PREFECT_HOME"], "server.log"), "w")  # noqa: SIM115
     proc = subprocess.Popen([sys.executable, "-m", "prefect", "server", "start", "--host", "127.0.0.1",
                              "--port", str(port)], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     deadline = time.time() + 120
-    while not healthy(url):
+    while not _healthy(url):
         if proc.poll() is not None or time.time() > deadline:
             raise RuntimeError(f"Prefect server did not start; see {log.name}")
         time.sleep(0.5)

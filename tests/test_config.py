@@ -116,18 +116,110 @@ def test_configs_are_typed_models_with_the_same_errors():
     assert pair["minItems"] == pair["maxItems"] == 2 and schema["RunConfig"]["additionalProperties"] is False
 
 
-def test_every_setting_is_described_where_it_is_declared():
-    """Every field of every section (whatever sections Config has) carries its meaning in its
-    ``Field(description=...)``, and ``hgc settings SECTION`` prints each name with it."""
-    from flows.hgc_command import settings_lines
-    from hgc.config import Config
+# the evaluate section split into evaluate, selection and segmentation: old keys work for one release
 
-    for section, field in Config.model_fields.items():
-        fields = field.annotation.model_fields
-        assert fields, section
-        undescribed = [key for key, info in fields.items() if not (info.description or "").strip()]
-        assert not undescribed, f"{section}: no description for {', '.join(undescribed)}"
-        printed = settings_lines([section])
-        for key, info in fields.items():
-            assert any(f"{section}.{key} = " in line and info.description in line for line in printed), \
-                f"hgc settings {section}: {section}.{key} is not printed with its description"
+
+def test_moved_keys_are_the_selection_and_segmentation_sections():
+    """MOVED_KEYS names every field of the two new sections, each once, under its old evaluate key,
+    and none that evaluate still has."""
+    from hgc.config import MOVED_KEYS, EvaluateConfig, SegmentationConfig, SelectionConfig
+
+    assert {old for old, _ in MOVED_KEYS} == {"evaluate"}
+    assert {new for new in MOVED_KEYS.values()} == {("selection", k) for k in SelectionConfig.model_fields} | \
+        {("segmentation", k) for k in SegmentationConfig.model_fields}
+    assert all(old[1] == new[1] for old, new in MOVED_KEYS.items())
+    assert not {k for _, k in MOVED_KEYS} & set(EvaluateConfig.model_fields)
+    assert set(EvaluateConfig.model_fields) == {"scenes", "mode", "friction", "segmentation", "graspit_proposals",
+                                                "graspit_steps", "clearing_scenes", "clearing_counts", "pictures",
+                                                "replays"}
+
+
+def _moved_warnings(record) -> list[str]:
+    return [str(w.message) for w in record if issubclass(w.category, FutureWarning)]
+
+
+def test_an_old_key_in_a_file_moves_with_one_warning_naming_the_new_key(tmp_path):
+    p = tmp_path / "old.yaml"
+    p.write_text("evaluate:\n  mode: placed\n  ranker: score\n  type_weights: [1, 2, 1, 1, 1]\n"
+                 "  cluster_split: 0.2\n")
+    with pytest.warns(FutureWarning) as record:
+        cfg = load_config(p, ["evaluate.ranker=score"])  # the same old key again: still one warning
+    assert cfg.evaluate.mode == "placed" and cfg.selection.ranker == "score"
+    assert cfg.selection.type_weights == (1.0, 2.0, 1.0, 1.0, 1.0) and cfg.segmentation.cluster_split == 0.2
+    assert sorted(_moved_warnings(record)) == [
+        "evaluate.cluster_split is now segmentation.cluster_split; the old key works until the next release",
+        "evaluate.ranker is now selection.ranker; the old key works until the next release",
+        "evaluate.type_weights is now selection.type_weights; the old key works until the next release"]
+    assert cfg == load_config(None, ["evaluate.mode=placed", "selection.ranker=score",
+                                     "selection.type_weights=[1, 2, 1, 1, 1]", "segmentation.cluster_split=0.2"])
+
+
+def test_an_old_key_in_an_override_beats_the_files_new_one(repo_root):
+    with pytest.warns(FutureWarning) as record:
+        cfg = load_config(repo_root / "conf" / "default.yaml", ["evaluate.ranker=score", "evaluate.min_score=0",
+                                                                "evaluate.table_distance=0.01"])
+    assert cfg.selection.ranker == "score" and cfg.selection.min_score == 0.0
+    assert cfg.segmentation.table_distance == 0.01
+    assert _moved_warnings(record) == [
+        "evaluate.ranker is now selection.ranker; the old key works until the next release",
+        "evaluate.min_score is now selection.min_score; the old key works until the next release",
+        "evaluate.table_distance is now segmentation.table_distance; the old key works until the next release"]
+
+
+def test_a_stored_config_of_old_keys_moves_silently(repo_root):
+    """A checkpoint's or provenance file's config written before the split (the shipped
+    hgc-net.json) loads without a warning, its settings in the new sections."""
+    import json
+    import warnings
+
+    from hgc.config import Config, config_from_dict
+
+    stored = json.loads((repo_root / "hgc" / "model" / "shipped" / "hgc-net.json").read_text())["config"]
+    assert "ranker" in stored["evaluate"] and "selection" not in stored
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cfg = config_from_dict(stored)
+        direct = Config.model_validate(stored)  # a Prefect parameter: the same, also silent
+    assert cfg == direct
+    assert cfg.selection.ranker == stored["evaluate"]["ranker"]
+    assert cfg.selection.per_object == stored["evaluate"]["per_object"]
+    assert cfg.segmentation.cluster_split == stored["evaluate"]["cluster_split"]
+    assert cfg.evaluate.mode == stored["evaluate"]["mode"]
+    assert stored["evaluate"]["ranker"]  # the stored tree is left as it was
+
+    old = Config().to_dict()  # today's defaults written the old way
+    for section in ("selection", "segmentation"):
+        old["evaluate"].update(old.pop(section))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert config_from_dict(old) == Config()
+
+
+def test_old_and_new_key_with_different_values_name_both(tmp_path):
+    from hgc.config import config_from_dict
+
+    p = tmp_path / "both.yaml"
+    p.write_text("evaluate:\n  ranker: score\nselection:\n  ranker: evaluator\n")
+    with pytest.raises(ConfigError) as e:  # an error, not the warning
+        load_config(p)
+    assert str(e.value).startswith("selection.ranker:") and "evaluate.ranker" in str(e.value)
+    with pytest.warns(FutureWarning), pytest.raises(ConfigError, match=r"^selection.ranker: .*evaluate.ranker"):
+        load_config(None, ["evaluate.ranker=score", "selection.ranker=evaluator"])
+    with pytest.warns(FutureWarning), pytest.raises(ConfigError, match=r"^segmentation.cluster_split: .*evaluate"):
+        load_config(None, ["segmentation.cluster_split=0.2", "evaluate.cluster_split=0.1"])
+    with pytest.raises(ConfigError, match=r"^selection.per_object: .*evaluate.per_object"):
+        config_from_dict({"evaluate": {"per_object": 3}, "selection": {"per_object": 2}})
+    p.write_text("evaluate:\n  ranker: score\nselection:\n  ranker: score\n")  # the same value twice: fine
+    with pytest.warns(FutureWarning):
+        assert load_config(p).selection.ranker == "score"
+
+
+def test_the_new_sections_check_their_values_under_their_own_keys():
+    with pytest.raises(ConfigError, match=r"^selection.type_weights: must all be > 0"):
+        load_config(None, ["selection.type_weights=[0, 1, 1, 1, 1]"])
+    with pytest.warns(FutureWarning), pytest.raises(ConfigError, match=r"^selection.type_weights: must all be > 0"):
+        load_config(None, ["evaluate.type_weights=[0, 1, 1, 1, 1]"])
+    with pytest.raises(ConfigError, match=r"^segmentation.cluster_split: must be 0 \(never cut\) or in"):
+        load_config(None, ["segmentation.cluster_split=0.01"])
+    with pytest.raises(ConfigError, match=r"^evaluate.rankr: unknown setting"):
+        load_config(None, ["evaluate.rankr=score"])

@@ -157,3 +157,55 @@ def test_the_layer_check_finds_an_upward_import_added_to_the_real_graph():
     graph["hgc.eval.protocol"] = graph["hgc.eval.protocol"] | {"hgc.labels.views"}  # eval -> labels: down
     assert upward_imports({m: d for m, d in graph.items() if m != "hgc"}) == [
         "hgc.hand.kinematics -> hgc.sim.execution"]
+
+
+# ------------------------------------------------------- only the flows' own tests import flows
+TESTS = ROOT / "tests"
+FLOWS_TESTS = TESTS / "flows"
+
+
+def flows_imports(source: str, filename: str = "<source>") -> list[str]:
+    """The ``flows`` modules that ``source`` imports: at its top, inside functions, or through
+    ``importlib.import_module`` / ``__import__`` of a literal name. Running one as a subprocess
+    (``python -m flows.x``) imports nothing into the test's process and is not counted."""
+    found = []
+    for node in ast.walk(ast.parse(source, filename)):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level:  # relative: a module of tests
+            names = [node.module or ""]
+        elif isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant):
+            func = node.func
+            called = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
+            if called in ("import_module", "__import__") and isinstance(node.args[0].value, str):
+                names = [node.args[0].value]
+        found += [n for n in names if n == "flows" or n.startswith("flows.")]
+    return found
+
+
+def test_the_flows_import_finder_sees_lazy_imports_and_not_subprocess_calls():
+    source = """
+import flows.options
+from hgc.config import load_config
+from .box_camera import XML
+
+
+def test_a():
+    from flows.predict import predict_depth
+    import importlib
+    importlib.import_module("flows.replay")
+
+
+def test_b():
+    subprocess.run([sys.executable, "-m", "flows.predict", "--depth", "d.png"])
+    assert "flows.scenes" in message
+"""
+    assert flows_imports(source) == ["flows.options", "flows.predict", "flows.replay"]
+
+
+def test_only_the_flows_own_tests_import_flows():
+    found = [f"{p.relative_to(ROOT)}: {', '.join(mods)}" for p in sorted(TESTS.rglob("*.py"))
+             if not p.is_relative_to(FLOWS_TESTS) and (mods := flows_imports(p.read_text(), str(p)))]
+    assert not found, "tests outside tests/flows/ that import flows (move them to tests/flows/, or run the " \
+        "flow as `python -m flows.x`): " + "; ".join(found)

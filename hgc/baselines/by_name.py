@@ -15,13 +15,14 @@ def make_method(cfg: Config, method: str, checkpoint: str | None, library: Objec
     from hgc.selection import methods
 
     hand = load_hand(cfg.hand.name)
-    ev = cfg.evaluate
     if method == "hgc":
-        return methods.hgc_method_from_config(methods.evaluation_predictor(checkpoint, ev, cfg.train.device), hand,
-                                              cfg, methods.evaluation_scorer(ev, cfg.train.device))
+        sel, device = cfg.selection, cfg.train.device
+        return methods.hgc_method(methods.evaluation_predictor(checkpoint, sel, device), hand, sel,
+                                  methods.selection_sampler(hand, cfg), methods.evaluation_scorer(sel, device))
     if method == "graspit":
         from hgc.baselines.graspit import graspit_method
 
+        ev = cfg.evaluate
         return graspit_method(hand, library, seed, proposals=ev.graspit_proposals, steps=ev.graspit_steps)
     if method == "oracle":
         return simple.oracle_method()

@@ -36,8 +36,8 @@ class EvaluatorConfig(_Section):
 
     # rounds on its own mistakes (hgc.train.evaluator_rounds)
     rounds: int = Field(
-        0, ge=0, description="rounds after the first training: each runs the selection (evaluate.candidates, "
-        "evaluate.per_object, ranked by the current evaluator) on round_scenes train scenes, executes its picks and "
+        0, ge=0, description="rounds after the first training: each runs the selection (selection.candidates, "
+        "selection.per_object, ranked by the current evaluator) on round_scenes train scenes, executes its picks and "
         "explore_per_object random sampler grasps per object and view, adds the outcomes and trains again; 0 = the "
         "scenes stage's executions only")
     round_scenes: int = Field(12, ge=1, description="train scenes each round runs the selection on")

@@ -1,6 +1,6 @@
 """How good a method's candidates are and how close its ranking comes to a perfect one, from a grasps file.
 
-An evaluation run with a wide ``evaluate.per_object`` executes the best K candidates of every
+An evaluation run with a wide ``selection.per_object`` executes the best K candidates of every
 (view, object) pair in the method's own rank order (``hgc.eval.export`` writes them, each with its
 outcome). From those rows alone, never the model (``benchmarks/candidate_quality.py`` prints them):
 the candidates' lift rate; the method's top ``top`` per pair (what the default evaluation runs);

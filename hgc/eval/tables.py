@@ -109,12 +109,12 @@ TYPE_ABBREVIATIONS = {"parallel_extension": "PE", "pen_pinch": "PP", "palmar_pin
 
 
 def selection_table(rows: list[dict]) -> str:
-    """One row per run: its candidates and ranker (``evaluate.*``), SR and CR with intervals,
+    """One row per run: its candidates and ranker (``selection.*``), SR and CR with intervals,
     attempts, SR per type (attempts), outcomes, seconds per view to propose, run."""
     lines = ["| row | candidates | ranker | SR [95%] | CR [95%] | attempts | SR per type (attempts) | outcomes | "
              "s / view | run |", "| --- " * 10 + "|"]
     for s in rows:
-        ev = s.get("evaluate", {})
+        ev = s.get("selection", s.get("evaluate", {}))  # a JSON written before the split: in "evaluate"
         per_type = ", ".join(f"{TYPE_ABBREVIATIONS.get(n, n)} {100 * t['success_rate']:.0f}% ({t['attempts']})"
                              for n, t in s.get("per_type", {}).items() if t.get("attempts"))
         outcomes = ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items(), key=lambda kv: -kv[1]))

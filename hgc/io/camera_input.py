@@ -46,12 +46,18 @@ def _read_array(path: str | Path, option: str, what: str) -> tuple[np.ndarray, s
         raise CameraInputError(f"{option} {path}: no such file")
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        return np.load(path), "npy"
+        try:
+            return np.load(path, allow_pickle=False), "npy"
+        except (ValueError, OSError):
+            raise CameraInputError(f"{option} {path}: not a readable .npy array; give {what}") from None
     if suffix == ".png":
-        from PIL import Image
+        from PIL import Image, UnidentifiedImageError
 
-        with Image.open(path) as im:
-            return np.asarray(im), im.mode
+        try:
+            with Image.open(path) as im:
+                return np.asarray(im), im.mode
+        except (UnidentifiedImageError, OSError):
+            raise CameraInputError(f"{option} {path}: not a readable PNG image; give {what}") from None
     raise CameraInputError(f"{option} {path}: use {what}")
 
 
@@ -166,8 +172,21 @@ def check_depth(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
 
 
 def parse_intrinsics(text: str, width: int, height: int) -> Intrinsics:
-    """``"fx,fy,cx,cy"`` (pixels), or a JSON file holding ``fx``, ``fy``, ``cx``, ``cy``, for an image
-    ``width`` x ``height``."""
+    """``"fx,fy,cx,cy"`` (pixels), a JSON file holding ``fx``, ``fy``, ``cx``, ``cy``, or a text file
+    of those four numbers (commas or spaces, as ``hgc predict --from-view`` writes ``intrinsics.txt``)
+    or of the 3 x 3 camera matrix K (nine numbers, row by row), for an image ``width`` x ``height``."""
+    if not str(text).lower().endswith(".json") and Path(str(text)).is_file():
+        path = Path(text)
+        try:
+            values = [float(v) for v in path.read_text().replace(",", " ").split()]
+        except (UnicodeDecodeError, ValueError):
+            values = []
+        if len(values) == 9:  # K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]
+            values = [values[0], values[4], values[2], values[5]]
+        if len(values) != 4:
+            raise CameraInputError(f"--intrinsics {path}: give a file of four numbers fx fy cx cy (pixels), of the "
+                                   "3 x 3 matrix K, or a JSON object with fx, fy, cx, cy")
+        text = ",".join(str(v) for v in values)
     if str(text).lower().endswith(".json"):
         path = Path(text)
         try:
@@ -247,7 +266,8 @@ class CameraInput:
     depth: the depth image. intrinsics: "fx,fy,cx,cy" or a JSON file. camera_pose: a JSON file
     (camera -> table) or "auto" (found from the depth). color: the registered colour image, or
     None. depth_scale: m per stored unit (None: the format's default). workspace: "x0,y0,x1,y1" m in
-    the table frame (None: the crop square around ``centre``). workspace_mask: an image over the
+    the table frame (None: the crop square around ``centre``, or with no centre the whole table in
+    the workspace cube, ``scenes.workspace``). workspace_mask: an image over the
     depth's pixels (non-zero = inside). segmentation: object ids per pixel (None: clusters).
     max_height: m, clusters taller than this are left out (a robot's base, a wall).
     """
@@ -257,7 +277,7 @@ class CameraInput:
     camera_pose: str | Path = AUTO_POSE
     color: str | Path | None = None
     depth_scale: float | None = None
-    centre: tuple[float, float] = (0.0, 0.0)
+    centre: tuple[float, float] | None = None
     workspace: str | None = None
     workspace_mask: str | Path | None = None
     segmentation: str | Path | None = None

@@ -64,8 +64,10 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu", 
     try:
         ckpt = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unreadable file is reported the same way
-        raise ValueError(f"{path}: not a readable torch checkpoint (truncated or corrupt); copy it again or "
-                         f"train one with `python -m {trainer}` ({type(e).__name__}: {e})") from e
+        # torch's own message advises weights_only=False: never right for a file that cannot be read
+        raise ValueError(f"{path}: not a readable checkpoint (truncated, corrupt or not a checkpoint: "
+                         f"{type(e).__name__}); give one written by `python -m {trainer}` (the --checkpoint "
+                         "option), or copy it again") from e
     if not isinstance(ckpt, dict) or ckpt.get("format") != fmt:
         raise ValueError(f"{path}: not a checkpoint of format {fmt!r} "
                          f"(found {ckpt.get('format') if isinstance(ckpt, dict) else type(ckpt).__name__!r})")

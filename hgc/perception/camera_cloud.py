@@ -7,9 +7,12 @@ from the depth), back-projection, the workspace the user drew, and the network's
 The cloud is made by the data stages' own functions (``hgc.perception.depth_cloud``), so a view
 rendered by the scenes stage and its depth image given here meet the network the same way. The
 crop: the table's workspace cube (``scenes.workspace``) and either the ``scenes.crop_extent``
-square (the paper's robot: 45 x 45 cm) around ``centre`` (default the table frame's origin), or
+square (the paper's robot: 45 x 45 cm) around ``centre`` (None: the whole table the camera sees), or
 the user's rectangle ``workspace`` (x0, y0, x1, y1) in the table frame, or the pixels of a mask
-image (both: the rectangle's pixels in the mask); then ``scenes.points_per_view`` points drawn from ``seed``.
+image (both: the rectangle's pixels in the mask); then points drawn from ``seed`` at the training
+density: ``scenes.points_per_view`` per ``scenes.crop_extent`` square of table the workspace covers
+(:func:`points_for_footprint`; a workspace no wider than the crop: ``points_per_view``), so a wide
+table needs no setting tuned by hand (``hgc.selection.tiling`` cuts it for the network).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from hgc.perception.table_frame import TableFrameError, check_table_pose, find_t
 
 MIN_CLOUD = 256  # points left after the crop below which the view is refused (too little seen)
 CHECK_SAMPLE = 20000  # points of the crop square the given pose's table plane is checked on
+FOOTPRINT_CELL = 0.01  # m, the grid a workspace's area on the table is counted on
 
 
 @dataclass(frozen=True)
@@ -44,6 +48,17 @@ class CameraCloud:
     pixels: np.ndarray
     camera_pose: np.ndarray
     pose_source: str
+
+
+def points_for_footprint(points: np.ndarray, points_per_view: int, crop_extent: float) -> int:
+    """Points to sample from a workspace at the training density: ``points_per_view`` per
+    ``crop_extent`` square of the table the cloud covers (its footprint on a :data:`FOOTPRINT_CELL`
+    grid), never fewer than ``points_per_view`` (a view no wider than the crop: as the views).
+
+    Args: points: (N, 3) m, table frame, the workspace's points.
+    """
+    cells = np.unique(np.floor(np.asarray(points)[:, :2] / FOOTPRINT_CELL).astype(np.int64), axis=0)
+    return max(int(points_per_view), round(points_per_view * len(cells) * FOOTPRINT_CELL ** 2 / crop_extent ** 2))
 
 
 def parse_workspace(text: str) -> tuple[float, float, float, float]:
@@ -79,7 +94,9 @@ def camera_cloud(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndar
         depth: (H, W) float m, 0 = no reading. intrinsics: of that image.
         camera_pose: (4, 4) camera -> table (OpenCV axes), or None: found from the depth; a given
             pose whose cloud's table plane lies off z = 0 is refused.
-        centre: (2,) m, the crop square's centre (without ``workspace``).
+        centre: (2,) m, the crop square's centre (without ``workspace``); None: no square, the whole
+            table in the workspace cube (a camera's view of a table of any size, cut into tiles
+            for the network by ``hgc.selection.tiling``).
         workspace: (x0, y0, x1, y1) m, the table-frame rectangle kept instead of the square.
         mask: (H, W) bool, the pixels kept: the workspace itself, or with ``workspace`` the
             pixels of its rectangle kept.
@@ -99,6 +116,9 @@ def camera_cloud(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndar
     if workspace is None and mask is not None:  # the pixels the user drew are the workspace
         region = np.ones(len(pts), dtype=bool)
         where = "the --workspace-mask"
+    elif workspace is None and centre is None:
+        region = np.ones(len(pts), dtype=bool)
+        where = "the whole table"
     elif workspace is None:
         region = crop_region(pts, centre, scenes.crop_extent / 2)
         where = f"|x|, |y| <= {scenes.crop_extent / 2:g} m around {tuple(float(c) for c in centre)}"
@@ -124,7 +144,8 @@ def camera_cloud(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndar
             f"0 <= z <= {scenes.workspace:g} m); check --camera-pose (camera -> table frame, table top at z = 0, "
             f"OpenCV axes: x right, y down, z forward; or auto) and the workspace")
     pts, pixels = pts[keep], pixels[keep]
-    chosen = sample_points(len(pts), scenes.points_per_view, np.random.default_rng(seed))
+    chosen = sample_points(len(pts), points_for_footprint(pts, scenes.points_per_view, scenes.crop_extent),
+                           np.random.default_rng(seed))
     return CameraCloud(pts[chosen], pixels[chosen], pose, source)
 
 

@@ -8,6 +8,10 @@ from pathlib import Path
 import numpy as np
 
 MAX_BASE = 0.05  # m: a cluster whose lowest point is higher than this does not stand on the table
+MAX_EXTENT = 0.45  # m across the table: longer than the network's whole crop (scenes.crop_extent) is no object
+RESTING_BAND = 0.01  # m above a cluster's lowest point: the points it rests on another with
+RESTING_GAP = 0.02  # m: those points this close to another cluster's rest on it (a stereo gap between the two)
+RESTING_SHARE = 0.3  # of those points: the share that must be that close
 
 
 def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
@@ -35,25 +39,55 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
 
 
 def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: float,
-                 max_base: float = MAX_BASE) -> tuple[np.ndarray, list[dict]]:
+                          max_base: float = MAX_BASE, max_extent: float = MAX_EXTENT) -> tuple[np.ndarray, list[dict]]:
     """(labels with every cluster that is not an object on the table set to -1, one row per such
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
-    a wall), or its lowest above ``max_base`` (a piece of a wall or a shelf, floating over the
-    table: an object stands on the table or on one that does).
+    a wall), it is longer across the table than ``max_extent`` (a robot's mount plate, a shelf;
+    ``main_extent``), or it floats: its lowest point lies above ``max_base`` and not on an object that
+    stands (a piece of a wall or a shelf; an object resting on another one is kept, however high
+    the stack: its lowest points within :data:`RESTING_GAP` of the one below).
 
     Args: cloud: (N, 3) float m, table frame. labels: (N,) int, -1 = none. max_height, max_base:
         m above z = 0.
     """
+    from scipy.spatial import cKDTree
+
+    from hgc.perception.segmentation import main_extent
+
     labels = np.asarray(labels).copy()
+    clusters = [int(c) for c in np.unique(labels[labels >= 0])]
+    mask = {c: labels == c for c in clusters}
+    top = {c: float(cloud[mask[c], 2].max()) for c in clusters}
+    base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
+    extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
+    fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent}
+    standing = {c for c in fits if base[c] <= max_base}
+    floating = [c for c in sorted(fits) if base[c] > max_base]
+    while floating:  # stacks: an object on one that stands stands too
+        tree = cKDTree(cloud[np.isin(labels, sorted(standing))]) if standing else None
+        resting = [c for c in floating if tree is not None and _rests_on(cloud[mask[c]], base[c], tree)]
+        if not resting:
+            break
+        standing |= set(resting)
+        floating = [c for c in floating if c not in resting]
     out = []
-    for c in np.unique(labels[labels >= 0]):
-        mine = labels == c
-        top, base = float(cloud[mine, 2].max()), float(cloud[mine, 2].min())
-        why = (f"taller than {100 * max_height:.0f} cm" if top > max_height else
-               f"not on the table (lowest point {100 * base:.0f} cm up)" if base > max_base else None)
-        if why:
-            out.append({"cluster": int(c), "points": int(mine.sum()), "top_m": round(top, 4), "base_m": round(base, 4),
-                        "centre": cloud[mine].mean(0).round(4).tolist(), "why": why, "mask": mine})
-            labels[mine] = -1
+    for c in clusters:
+        if c in standing:
+            continue
+        why = (f"taller than {100 * max_height:.0f} cm" if top[c] > max_height else
+               f"longer than {100 * max_extent:.0f} cm across the table" if extent[c] > max_extent else
+               f"not on the table or an object (lowest point {100 * base[c]:.0f} cm up)")
+        out.append({"cluster": c, "points": int(mask[c].sum()), "top_m": round(top[c], 4),
+                    "base_m": round(base[c], 4), "centre": cloud[mask[c]].mean(0).round(4).tolist(), "why": why,
+                    "mask": mask[c]})
+        labels[mask[c]] = -1
     return labels, out
+
+
+def _rests_on(points: np.ndarray, base: float, below) -> bool:
+    """Whether a cluster's lowest points (within :data:`RESTING_BAND` of its ``base``) lie within
+    :data:`RESTING_GAP` of the points of ``below`` (a KD-tree) for the most part."""
+    low = points[points[:, 2] <= base + RESTING_BAND]
+    gap, _ = below.query(low, distance_upper_bound=RESTING_GAP)
+    return bool(np.mean(np.isfinite(gap)) >= RESTING_SHARE)

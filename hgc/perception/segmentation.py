@@ -139,11 +139,11 @@ def segment_objects(points: np.ndarray, table_distance: float = TABLE_DISTANCE, 
 
     Args:
         points: (N, 3) float m, table frame. table_distance: m above the fitted table plane
-            below which a point is the table (``evaluate.table_distance``). radius: m,
-            DBSCAN's neighbourhood (``evaluate.cluster_radius``), at least ``SPACING_FACTOR``
+            below which a point is the table (``segmentation.table_distance``). radius: m,
+            DBSCAN's neighbourhood (``segmentation.cluster_radius``), at least ``SPACING_FACTOR``
             times the median nearest-neighbour spacing of the points above the table.
             min_cluster: smallest cluster kept, points. seed: the plane fit's RANSAC and the cuts.
-            split: m, clusters longer than this are cut (``evaluate.cluster_split``; 0 = never).
+            split: m, clusters longer than this are cut (``segmentation.cluster_split``; 0 = never).
     Returns: (N,) int64, clusters 0, 1, ... numbered largest first; -1 = table or noise.
     """
     from sklearn.cluster import DBSCAN

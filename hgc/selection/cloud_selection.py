@@ -2,7 +2,7 @@
 
 ``flows.evaluate`` sends MuJoCo the grasps of :func:`hgc.selection.methods.hgc_method_from_config`:
 candidates (HGC-Net, the cloud sampler or both) -> ranker (the grasp evaluator's P(lift) or
-HGC-Net's score) -> the cloud checks (pre-grasp, sweep) -> the best ``evaluate.per_object``
+HGC-Net's score) -> the cloud checks (pre-grasp, sweep) -> the best ``selection.per_object``
 of every object. :func:`select_on_cloud` runs the same steps with the same settings on a
 cloud a robot saw, where an object is a cluster (``hgc.perception.segmentation``) or a label of
 a given segmentation, and keeps what the checks found, so a caller can list the grasps that
@@ -41,7 +41,7 @@ class Selection:
     """The selection on one cloud.
 
     candidates: every ranked candidate, best first. picks: (object, row into ``candidates``)
-    of the grasps that passed the checks, the best ``evaluate.per_object`` per object, in rank
+    of the grasps that passed the checks, the best ``selection.per_object`` per object, in rank
     order. failed: row -> the check a checked candidate failed ("pregrasp" or "sweep").
     """
 
@@ -61,17 +61,18 @@ class Selection:
 
 
 def select_on_cloud(view: CloudView, predictor, scorer, hand: Hand, cfg) -> Selection:
-    """The evaluation's selection (``cfg.evaluate``) on ``view``.
+    """The evaluation's selection (``cfg.selection``; the cloud sampler from ``cfg.grasps``,
+    ``cfg.scenes`` and ``cfg.run.seed``) on ``view``.
 
-    Args: predictor: a ``GraspPredictor`` with the evaluation's decoding
-        (``hgc.selection.methods.evaluation_predictor``; None with ``evaluate.candidates`` sampler).
-        scorer: the grasp evaluator (``evaluation_scorer``) when ``evaluate.ranker`` is evaluator.
+    Args: predictor: a ``GraspPredictor`` with the selection's decoding
+        (``hgc.selection.methods.evaluation_predictor``; None with ``selection.candidates`` sampler).
+        scorer: the grasp evaluator (``evaluation_scorer``) when ``selection.ranker`` is evaluator.
     """
-    ev = cfg.evaluate
+    sel = cfg.selection
     candidates = hgc_method_from_config(predictor, hand, cfg, scorer, checked=False)(view)
     labels = np.asarray(view.object_index)
-    if not ev.pregrasp_check:
-        return Selection(candidates, pick_per_object(candidates, labels, ev.per_object), {})
-    picks, failed = check_per_object(hand, candidates, np.asarray(view.points, dtype=float), labels, ev.per_object,
-                                     ev.pregrasp_clearance, ev.sweep_check, ev.sweep_clearance)
+    if not sel.pregrasp_check:
+        return Selection(candidates, pick_per_object(candidates, labels, sel.per_object), {})
+    picks, failed = check_per_object(hand, candidates, np.asarray(view.points, dtype=float), labels, sel.per_object,
+                                     sel.pregrasp_clearance, sel.sweep_check, sel.sweep_clearance)
     return Selection(candidates, picks, failed)

@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hgc.config import SegmentationConfig, SelectionConfig
 from hgc.grasps.grasp_set import GraspSet
 from hgc.grasps.perturbation import perturb_grasps
 from hgc.hand import Hand
@@ -65,48 +66,59 @@ def checked_per_object(hand: Hand, grasps: GraspSet, points: np.ndarray, object_
     return grasps.select(np.flatnonzero(keep))
 
 
-def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, joint_head: bool = True,
-               per_object: int = 2, sweep: bool = False, sweep_clearance: float = 0.0, depth_offset: float = 0.0,
-               type_weights=None, sampler=None, use_network: bool = True, scorer=None, rank_per_object: int = 48,
-               rank_fallback: bool = False, type_bias=None, refine=None):
-    """HGC-Net on the view's cloud (``GraspPredictor.predict``), optionally pooled with other
-    candidates and re-ranked by the grasp evaluator.
+def hgc_method(predictor, hand: Hand | None, selection: SelectionConfig, sampler=None, scorer=None,
+               checked: bool = True):
+    """The selection of ``selection`` (a config's ``selection`` section) on a view: HGC-Net's
+    candidates (``GraspPredictor.predict``), optionally pooled with the cloud sampler's, ranked
+    by HGC-Net's score or the grasp evaluator (and refined around the best), then the cloud checks.
 
     Args:
-        hand: given, grasps whose open hand at the pre-grasp pose holds cloud points are
-            dropped (``hgc.selection.cloud_check.pregrasp_free``, ``evaluate.pregrasp_check``),
-            checked lazily up to ``per_object`` passing grasps per object (:func:`checked_per_object`).
-        clearance: m around the hand's geoms for that check.
-        sweep: also drop grasps whose hand on its way in, or closed at the grasp pose, holds
-            points of the table or other objects (``sweep_free``, ``evaluate.sweep_check``),
-            with ``sweep_clearance`` m around the hand's geoms (< 0 shrinks them).
-        depth_offset: m every grasp is moved along its approach (> 0 deeper) before the checks
-            (``evaluate.depth_offset``).
-        type_weights: (5,) factors on the scores per type, the grasps re-ranked by the product
-            (``evaluate.type_weights``); None or all ones = the network's ranking (NMS leaves
-            the grasps sorted by score, and the re-ranking sort is stable).
-        joint_head: False = the network's joints are ignored and the hand closes toward the
-            type's final preset (what a model without a joint head decodes to).
-        sampler: view -> GraspSet, more candidates (:func:`cloud_sampler`; ``evaluate.candidates``
-            sampler / both); use_network: False = the sampler's candidates alone.
-        scorer: an ``EvaluatorScorer``: the first ``rank_per_object`` candidates of every object
-            and source are re-ranked by its P(lift) (``hgc.selection.ranking``, ``evaluate.ranker``);
-            None = the sources' own scores, pooled. rank_fallback: the unscored rest follows them.
-            type_bias: (5,) log-odds added per type to its P(lift) (``evaluate.type_bias``).
-        refine: a ``hgc.selection.refinement.Refinement``: with a scorer, the best ranked grasps of
-            every object are refined by a local search on its P(lift) before the checks, drawn
-            from ``make_rng(0, "refine", view_id)``; None = no refinement.
+        predictor: HGC-Net with the selection's decoding (:func:`evaluation_predictor`); None
+            with ``selection.candidates`` sampler.
+        hand: the hand of the cloud checks. With ``selection.pregrasp_check`` (and ``checked``),
+            grasps whose open hand at the pre-grasp pose holds cloud points are dropped
+            (``hgc.selection.cloud_check.pregrasp_free``, ``pregrasp_clearance`` m around the
+            hand's geoms), and with ``sweep_check`` those whose hand on its way in, or closed at
+            the grasp pose, holds points of the table or other objects (``sweep_free``,
+            ``sweep_clearance``), checked lazily up to ``per_object`` passing grasps per object
+            (:func:`checked_per_object`). Every grasp of HGC-Net is first moved ``depth_offset`` m
+            along its approach and its score multiplied by its type's ``type_weights`` (all ones
+            = the network's ranking: NMS leaves the grasps sorted by score, the re-ranking sort
+            is stable); ``joint_head`` false closes toward the type's final preset instead of
+            the network's joints.
+        sampler: view -> GraspSet, the cloud sampler's candidates (:func:`selection_sampler`);
+            used, and needed, when ``selection.candidates`` is sampler or both.
+        scorer: an ``EvaluatorScorer`` (:func:`evaluation_scorer`); used, and needed, when
+            ``selection.ranker`` is evaluator: the first ``rank_per_object`` candidates of every
+            object and source are re-ranked by its P(lift) plus ``type_bias``
+            (``hgc.selection.ranking``; ``rank_fallback``: the unscored rest follows them), the
+            best refined by a local search (``refine_*``, ``hgc.selection.refinement``) drawn from
+            ``make_rng(0, "refine", view_id)``. Otherwise the sources' own scores, pooled.
+        checked: False = the ranked candidates before the cloud checks (the caller checks them:
+            :func:`check_per_object`, as ``hgc.selection.cloud_selection`` does).
     """
+    sel = selection
+    if sel.ranker == "evaluator" and scorer is None:
+        raise ValueError("selection.ranker=evaluator needs the grasp evaluator: pass its scorer "
+                         "(flows.evaluate loads selection.evaluator_checkpoint)")
+    if sel.candidates in ("sampler", "both") and sampler is None:
+        raise ValueError(f"selection.candidates={sel.candidates} needs the cloud sampler: pass it "
+                         "(selection_sampler)")
+    use_network = sel.candidates != "sampler"
+    sampler = sampler if sel.candidates in ("sampler", "both") else None
+    scorer = scorer if sel.ranker == "evaluator" else None
+    refine = Refinement.from_config(sel)
+    check_hand = hand if sel.pregrasp_check and checked else None
     final = predictor.codec.joint_final if predictor is not None else None
 
     def network(view) -> GraspSet:
         grasps = predictor.predict(view.points)
-        if not joint_head:
+        if not sel.joint_head:
             grasps = dataclasses.replace(grasps, joints=final[grasps.types].copy())
-        if depth_offset:
-            grasps = perturb_grasps(grasps, view.points, "depth", depth_offset, np.random.default_rng(0))
-        if type_weights is not None and len(grasps):
-            scores = grasps.scores * np.asarray(type_weights, dtype=float)[grasps.types]
+        if sel.depth_offset:
+            grasps = perturb_grasps(grasps, view.points, "depth", sel.depth_offset, np.random.default_rng(0))
+        if len(grasps):
+            scores = grasps.scores * np.asarray(sel.type_weights, dtype=float)[grasps.types]
             order = np.argsort(-scores, kind="stable")
             grasps = dataclasses.replace(grasps.select(order), scores=scores[order])
         return grasps
@@ -115,7 +127,7 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
         sources = ([network(view)] if use_network else []) + ([sampler(view)] if sampler is not None else [])
         if scorer is not None:
             grasps = rank_by_evaluator(scorer, sources, view.points.astype(float), view.object_index,
-                                       rank_per_object, fallback=rank_fallback, type_bias=type_bias)
+                                       sel.rank_per_object, fallback=sel.rank_fallback, type_bias=sel.type_bias)
             if refine is not None:
                 grasps = refine_by_evaluator(scorer, grasps, view.points.astype(float), view.object_index, refine.top,
                                              refine.samples, refine.shift, refine.turn,
@@ -125,70 +137,70 @@ def hgc_method(predictor, hand: Hand | None = None, clearance: float = 0.0, join
         else:
             pooled = GraspSet.concat(sources)
             grasps = pooled.select(np.argsort(-pooled.scores, kind="stable"))
-        if hand is None:
+        if check_hand is None:
             return grasps
-        return checked_per_object(hand, grasps, view.points.astype(float), view.object_index, per_object, clearance,
-                                  sweep, sweep_clearance)
+        return checked_per_object(check_hand, grasps, view.points.astype(float), view.object_index, sel.per_object,
+                                  sel.pregrasp_clearance, sel.sweep_check, sel.sweep_clearance)
     return propose
 
 
+def selection_sampler(hand: Hand, cfg, selection: SelectionConfig | None = None):
+    """The cloud sampler a selection (``cfg.selection`` unless given) pools, None when its
+    ``candidates`` is hgc: ``sampler_per_object`` candidates per object in the ``grasps``
+    section's depths and types, tilted up to ``scenes.max_approach_tilt``, drawn from ``run.seed``."""
+    sel = cfg.selection if selection is None else selection
+    if sel.candidates not in ("sampler", "both"):
+        return None
+    return cloud_sampler(hand, sel.sampler_per_object, cfg.grasps.depths, cfg.grasps.types,
+                         cfg.scenes.max_approach_tilt, cfg.run.seed)
+
+
 def hgc_method_from_config(predictor, hand: Hand, cfg, scorer=None, checked: bool = True):
-    """:func:`hgc_method` with the selection settings of a config's ``evaluate`` section
-    (what ``flows.evaluate`` and training's MuJoCo validation both send): its candidate
-    source (the sampler in the ``grasps`` section's depths and types and ``scenes.max_approach_tilt``,
-    drawn from ``run.seed``) and ranker (``scorer``: the loaded evaluator, needed when
-    ``evaluate.ranker`` is evaluator). ``checked`` False: the ranked candidates before the cloud
-    checks (the caller checks them: :func:`check_per_object`, as ``flows.predict`` does)."""
-    ev = cfg.evaluate
-    if ev.ranker == "evaluator" and scorer is None:
-        raise ValueError("evaluate.ranker=evaluator needs the grasp evaluator: pass its scorer "
-                         "(flows.evaluate loads evaluate.evaluator_checkpoint)")
-    sampler = None
-    if ev.candidates in ("sampler", "both"):
-        sampler = cloud_sampler(hand, ev.sampler_per_object, cfg.grasps.depths, cfg.grasps.types,
-                                cfg.scenes.max_approach_tilt, cfg.run.seed)
-    return hgc_method(predictor, hand if ev.pregrasp_check and checked else None, ev.pregrasp_clearance, ev.joint_head,
-                      ev.per_object, ev.sweep_check, ev.sweep_clearance, ev.depth_offset, ev.type_weights,
-                      sampler=sampler, use_network=ev.candidates != "sampler",
-                      scorer=scorer if ev.ranker == "evaluator" else None, rank_per_object=ev.rank_per_object,
-                      rank_fallback=ev.rank_fallback, type_bias=ev.type_bias, refine=Refinement.from_config(ev))
+    """:func:`hgc_method` of a whole config: its ``selection`` section, with the cloud sampler
+    of :func:`selection_sampler` (what ``flows.evaluate`` and training's MuJoCo validation both
+    send). ``scorer``: the loaded evaluator, needed when ``selection.ranker`` is evaluator."""
+    return hgc_method(predictor, hand, cfg.selection, selection_sampler(hand, cfg), scorer, checked)
 
 
-def evaluation_predictor(checkpoint, ev, device: str = "cpu"):
-    """HGC-Net of ``checkpoint`` (None = the shipped one) with the evaluation's decoding
-    (``evaluate.min_score`` / ``max_candidates`` / ``top_bins``); None when ``evaluate.candidates``
-    is sampler (the network proposes nothing)."""
-    if ev.candidates == "sampler":
+def evaluation_predictor(checkpoint, selection: SelectionConfig, device: str = "cpu"):
+    """HGC-Net of ``checkpoint`` (None = the shipped one) with the selection's decoding
+    (``selection.min_score`` / ``max_candidates`` / ``top_bins``); None when
+    ``selection.candidates`` is sampler (the network proposes nothing)."""
+    if selection.candidates == "sampler":
         return None
     from hgc.model import GraspPredictor
 
-    return GraspPredictor.from_checkpoint(checkpoint, device=device, min_score=ev.min_score,
-                                          max_candidates=ev.max_candidates, top_bins=ev.top_bins)
+    return GraspPredictor.from_checkpoint(checkpoint, device=device, min_score=selection.min_score,
+                                          max_candidates=selection.max_candidates, top_bins=selection.top_bins)
 
 
-def evaluation_scorer(ev, device: str = "cpu"):
-    """The grasp evaluator of ``evaluate.evaluator_checkpoint`` ("" = the shipped one) when
-    ``evaluate.ranker`` is evaluator, else None."""
-    if ev.ranker != "evaluator":
+def evaluation_scorer(selection: SelectionConfig, device: str = "cpu"):
+    """The grasp evaluator of ``selection.evaluator_checkpoint`` ("" = the shipped one) when
+    ``selection.ranker`` is evaluator, else None."""
+    if selection.ranker != "evaluator":
         return None
     from hgc.model.evaluator_scorer import EvaluatorScorer
 
-    return EvaluatorScorer.from_checkpoint(ev.evaluator_checkpoint or None, device=device)
+    return EvaluatorScorer.from_checkpoint(selection.evaluator_checkpoint or None, device=device)
 
 
-def cluster_segmenter(ev, seed: int = 0):
-    """``points -> clusters``: ``hgc.perception.segmentation.segment_objects`` with the ``evaluate``
-    section's ``table_distance`` / ``cluster_radius`` / ``cluster_split``, seeded by ``seed``."""
+def cluster_segmenter(segmentation: SegmentationConfig, seed: int = 0):
+    """``points -> clusters``: ``hgc.perception.segmentation.segment_objects`` with the
+    ``segmentation`` section's ``table_distance`` / ``cluster_radius`` / ``cluster_split``,
+    seeded by ``seed``."""
     from hgc.perception.segmentation import segment_objects
 
-    return lambda points: segment_objects(points, ev.table_distance, ev.cluster_radius, seed=seed,
-                                          split=ev.cluster_split)
+    seg = segmentation
+    return lambda points: segment_objects(points, seg.table_distance, seg.cluster_radius, seed=seed,
+                                          split=seg.cluster_split)
 
 
-def view_segmenter(ev, seed: int = 0):
-    """:func:`cluster_segmenter` when ``evaluate.segmentation`` is clusters, else None (the views'
-    stored segmentation)."""
-    return cluster_segmenter(ev, seed) if ev.segmentation == "clusters" else None
+def view_segmenter(cfg, seed: int = 0):
+    """:func:`cluster_segmenter` of ``cfg.segmentation`` when ``cfg.evaluate.segmentation`` is
+    clusters, else None (the views' stored segmentation). ``cfg``: a whole config, or the pair
+    (evaluate section, segmentation section)."""
+    evaluate, segmentation = (cfg.evaluate, cfg.segmentation) if hasattr(cfg, "evaluate") else cfg
+    return cluster_segmenter(segmentation, seed) if evaluate.segmentation == "clusters" else None
 
 
 def cloud_sampler(hand: Hand, per_object: int, depths, types, max_tilt_deg: float, seed: int):

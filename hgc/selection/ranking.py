@@ -4,7 +4,7 @@ The selection (``hgc.selection.methods``): candidates (HGC-Net, the cloud sample
 ranker -> cloud checks -> the top ``per_object`` of every object. With the evaluator as the
 ranker, the first ``per_object`` candidates of every object and source (in the source's own
 order) are scored by P(lift) (``hgc.model.evaluator_scorer``) and re-ranked by it; the rest
-are dropped, or (``evaluate.rank_fallback``) follow unscored.
+are dropped, or (``selection.rank_fallback``) follow unscored.
 """
 
 from __future__ import annotations
@@ -54,9 +54,9 @@ def rank_by_evaluator(scorer, sources: list[GraspSet], points: np.ndarray, objec
     Args: scorer: an ``EvaluatorScorer``. sources: ranked GraspSets of one cloud (world frame).
         points: (N, 3) float m, the cloud. object_index: (N,) int (-1 = table).
         fallback: the sources' other grasps follow the scored ones, in their sources' order,
-            with score 0 (``evaluate.rank_fallback``): an object whose scored grasps all fail
+            with score 0 (``selection.rank_fallback``): an object whose scored grasps all fail
             the cloud checks still gets a grasp.
-        type_bias: (5,) log-odds added per type to the evaluator's P(lift) (``evaluate.type_bias``,
+        type_bias: (5,) log-odds added per type to the evaluator's P(lift) (``selection.type_bias``,
             :func:`fit_type_bias`); None = none.
     """
     object_index = np.asarray(object_index)

@@ -2,10 +2,10 @@
 
 Get a Grip refines its top candidates by random search on its evaluator's score. Here, after
 the evaluator ranked an object's candidates (``hgc.selection.ranking``), each of its first
-``evaluate.refine_top`` is tried again as ``evaluate.refine_samples`` variants, each moved
+``selection.refine_top`` is tried again as ``selection.refine_samples`` variants, each moved
 once by a random small error: a turn about its cloud point in-plane or tilting (up to
-``evaluate.refine_turn_deg``), or a shift sideways or along the approach (up to
-``evaluate.refine_shift``) (``hgc.grasps.perturbation``), and, with ``evaluate.refine_inplane``
+``selection.refine_turn_deg``), or a shift sideways or along the approach (up to
+``selection.refine_shift``) (``hgc.grasps.perturbation``), and, with ``selection.refine_inplane``
 n > 1, at n evenly spaced in-plane angles about its approach axis (HGC-Net's in-plane angle is
 its least certain part: 50-85 deg of error). Every variant is scored by the
 evaluator from the same cloud; each candidate becomes the best of itself and its variants.
@@ -26,7 +26,7 @@ from hgc.selection.top_k import pick_per_object
 
 @dataclasses.dataclass(frozen=True)
 class Refinement:
-    """The search's settings (``evaluate.refine_*``): top grasps per object, random variants per
+    """The search's settings (``selection.refine_*``): top grasps per object, random variants per
     grasp, largest shift (m) and turn (rad), in-plane angles enumerated (<= 1: none)."""
 
     top: int
@@ -36,13 +36,14 @@ class Refinement:
     inplane: int = 0
 
     @classmethod
-    def from_config(cls, ev) -> Refinement | None:
-        """From the ``evaluate`` section; None when ``evaluate.refine_samples`` is 0 and
-        ``evaluate.refine_inplane`` at most 1 (off)."""
-        if ev.refine_samples == 0 and ev.refine_inplane <= 1:
+    def from_config(cls, selection) -> Refinement | None:
+        """From the ``selection`` section (``SelectionConfig``); None when ``selection.refine_samples``
+        is 0 and ``selection.refine_inplane`` at most 1 (off)."""
+        sel = selection
+        if sel.refine_samples == 0 and sel.refine_inplane <= 1:
             return None
-        return cls(ev.refine_top, ev.refine_samples, ev.refine_shift, float(np.deg2rad(ev.refine_turn_deg)),
-                   ev.refine_inplane)
+        return cls(sel.refine_top, sel.refine_samples, sel.refine_shift, float(np.deg2rad(sel.refine_turn_deg)),
+                   sel.refine_inplane)
 
 
 TURNS = ("inplane", "tilt")  # rad, up to the turn limit

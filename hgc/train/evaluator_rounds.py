@@ -3,7 +3,7 @@
 One round (``evaluator.rounds`` of them after the first training):
 
 1. On ``evaluator.round_scenes`` training scenes (taken in turn, validation scenes never),
-   the current selection (candidates -> evaluator -> cloud checks -> top ``evaluate.per_object``
+   the current selection (candidates -> evaluator -> cloud checks -> top ``selection.per_object``
    per object) proposes grasps from each view's cloud; they are executed in MuJoCo by the
    evaluation's protocol. These are the grasps the evaluator believed in: its mistakes.
 2. Exploration: ``evaluator.explore_per_object`` more grasps per object and view from the
@@ -58,7 +58,7 @@ def run_round(store, indices: list[int], hand, library, select, explore, cfg, se
     (``explore``) on the views ``indices``; returns their samples (crops of ``crop_factor`` x
     ``evaluator.num_points`` points, as the training set's) and the round's figures."""
     ev = cfg.evaluate
-    picked = score_views(store, propose_views(store, indices, select, ev.per_object), hand, library,
+    picked = score_views(store, propose_views(store, indices, select, cfg.selection.per_object), hand, library,
                          cfg.scenes.table_half_extent, mode=ev.mode, friction=ev.friction, log=log).attempts
     explored = score_views(store, propose_views(store, indices, explore, cfg.evaluator.explore_per_object), hand,
                            library, cfg.scenes.table_half_extent, mode=ev.mode,

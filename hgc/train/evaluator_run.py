@@ -111,20 +111,20 @@ def per_type_metrics(probs, samples: ExecutionSamples, type_names: list[str], pr
 
 
 def selection(cfg: Config, hand, predictor, evaluator: str | Path):
-    """The evaluation's selection (candidates as ``evaluate.candidates``, HGC-Net's from
+    """The evaluation's selection (candidates as ``selection.candidates``, HGC-Net's from
     ``predictor``) ranked by the evaluator at ``evaluator``."""
-    from hgc.selection.methods import evaluation_scorer, hgc_method_from_config
+    from hgc.selection.methods import evaluation_scorer, hgc_method, selection_sampler
 
-    cfg = cfg.replace(evaluate=cfg.evaluate.replace(ranker="evaluator", evaluator_checkpoint=str(evaluator)))
-    return hgc_method_from_config(predictor, hand, cfg, evaluation_scorer(cfg.evaluate))
+    sel = cfg.selection.replace(ranker="evaluator", evaluator_checkpoint=str(evaluator))
+    return hgc_method(predictor, hand, sel, selection_sampler(hand, cfg, sel), evaluation_scorer(sel))
 
 
 def exploration(cfg: Config, hand):
     """The cloud sampler's candidates in random order, after the selection's checks."""
-    from hgc.selection.methods import hgc_method_from_config
+    from hgc.selection.methods import hgc_method, selection_sampler
 
-    return hgc_method_from_config(None, hand, cfg.replace(evaluate=cfg.evaluate.replace(ranker="score",
-                                                                                         candidates="sampler")))
+    sel = cfg.selection.replace(ranker="score", candidates="sampler")
+    return hgc_method(None, hand, sel, selection_sampler(hand, cfg, sel))
 
 
 def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[str, float]:
@@ -133,7 +133,7 @@ def validation_sr(cfg: Config, store, indices, hand, library, select) -> dict[st
     from hgc.selection.proposals import propose_views
 
     ev = cfg.evaluate
-    result = score_views(store, propose_views(store, indices, select, ev.per_object), hand, library,
+    result = score_views(store, propose_views(store, indices, select, cfg.selection.per_object), hand, library,
                          cfg.scenes.table_half_extent, mode=ev.mode, friction=ev.friction)
     s = summarize("evaluator", result, hand.type_names)
     return {"val/sim/success_rate": s["success_rate"], "val/sim/completion_rate": s["completion_rate"],
@@ -165,7 +165,7 @@ def run_training(cfg: Config, data_dir: str, out: str, tracking_uri: str, checkp
                              for trials in trial_sources(data_dir, "train", ec.data).values()
                              for sc in trials["scene_id"]))
         result = None
-        predictor = evaluation_predictor(checkpoint, cfg.evaluate, cfg.train.device) if ec.rounds else None
+        predictor = evaluation_predictor(checkpoint, cfg.selection, cfg.train.device) if ec.rounds else None
         explore = exploration(cfg, hand)
         for r in range(ec.rounds + 1):
             if r > 0:  # the current evaluator's selection on training scenes, executed, added

@@ -5,10 +5,10 @@ at test time the evaluator ranks HGC-Net's decoded grasps, which it has never se
 GraspGen trains its discriminator on its generator's own outputs, executed and labelled;
 this stage does that for HGC-Net. Per stored view of a batch of training scenes:
 
-1. HGC-Net proposes from the view's cloud (the evaluation's decoding, ``evaluate.min_score``
+1. HGC-Net proposes from the view's cloud (the evaluation's decoding, ``selection.min_score``
    / ``max_candidates`` / ``top_bins``), ranked by its own score (never the evaluator's:
    the data must not depend on the model it trains);
-2. the cloud checks (``evaluate.pregrasp_check`` / ``sweep_check``) keep the best
+2. the cloud checks (``selection.pregrasp_check`` / ``sweep_check``) keep the best
    ``evaluator.generator_per_object`` passing candidates of every object;
 3. each is executed in the settled scene by the evaluation's protocol (``hgc.eval.protocol``),
    simulated as cheaply as the label stage (``scenes.execution``);
@@ -59,10 +59,10 @@ HARD_NEGATIVE_ERRORS = (("inplane", np.deg2rad(30.0)), ("tilt", np.deg2rad(30.0)
 def generator_method(predictor, hand, cfg):
     """HGC-Net's candidates on a view, ranked by its own score, after the evaluation's cloud
     checks up to ``evaluator.generator_per_object`` per object."""
-    from hgc.selection.methods import hgc_method_from_config
+    from hgc.selection.methods import hgc_method
 
-    ev = cfg.evaluate.replace(candidates="hgc", ranker="score", per_object=cfg.evaluator.generator_per_object)
-    return hgc_method_from_config(predictor, hand, cfg.replace(evaluate=ev))
+    sel = cfg.selection.replace(candidates="hgc", ranker="score", per_object=cfg.evaluator.generator_per_object)
+    return hgc_method(predictor, hand, sel)
 
 
 def batch_views(store, batch: int, views_per_scene: int) -> list[int]:
@@ -184,7 +184,7 @@ def run_generator_batch(data_dir: str, batch: int, cfg, checkpoint: str | None =
     torch.set_num_threads(1)  # one core per unit: the units are the parallelism
     hand = load_hand(cfg.hand.name)
     store = SceneStore(data_dir, "train")
-    propose = generator_method(evaluation_predictor(checkpoint, cfg.evaluate, cfg.train.device), hand, cfg)
+    propose = generator_method(evaluation_predictor(checkpoint, cfg.selection, cfg.train.device), hand, cfg)
     table, figures = execute_generator_batch(store, batch, hand, ObjectLibrary(data_dir), propose, cfg)
     write_generator_trials(data_dir, "train", batch, table)
     return figures

@@ -58,9 +58,10 @@ def validate(model: torch.nn.Module, dataset: ViewDataset, codec: GraspCodec, ty
 def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, indices, device: torch.device) -> dict:
     """The model's grasps on validation views executed in MuJoCo: what checkpoints should be picked by.
 
-    The evaluation's protocol and selection (``evaluate.*``: mode, grasps per object, cloud
-    checks, decoding thresholds) on the train-split views ``indices`` of ``store`` (the
-    held-out validation scenes; their objects are in the library under ``store.root``).
+    The evaluation's protocol (``evaluate.mode`` / ``friction``) and selection (``selection.*``:
+    grasps per object, cloud checks, decoding thresholds; HGC-Net's candidates by its score) on
+    the train-split views ``indices`` of ``store`` (the held-out validation scenes; their objects
+    are in the library under ``store.root``).
     The simulator only judges the grasps the cloud-only selection sent.
 
     Returns: {"success_rate", "success_rate_ci_low", "completion_rate", "attempts"}.
@@ -69,19 +70,18 @@ def validation_success(model: torch.nn.Module, codec: GraspCodec, cfg, store, in
     from hgc.hand import load_hand
     from hgc.model.predictor import GraspPredictor
     from hgc.objects import ObjectLibrary
-    from hgc.selection.methods import hgc_method_from_config
+    from hgc.selection.methods import hgc_method
     from hgc.selection.proposals import propose_views
 
     # the network's own selection: its candidates, its score (a grasp evaluator would judge them too)
-    cfg = cfg.replace(evaluate=cfg.evaluate.replace(candidates="hgc", ranker="score"))
-    ev = cfg.evaluate
+    sel, ev = cfg.selection.replace(candidates="hgc", ranker="score"), cfg.evaluate
     was_training = model.training
     hand = load_hand(cfg.hand.name)
     try:
-        predictor = GraspPredictor(model, codec, cfg.model.replace(min_score=ev.min_score,
-                                                                   max_candidates=ev.max_candidates,
-                                                                   top_bins=ev.top_bins), str(device))
-        proposals = propose_views(store, list(indices), hgc_method_from_config(predictor, hand, cfg), ev.per_object)
+        predictor = GraspPredictor(model, codec, cfg.model.replace(min_score=sel.min_score,
+                                                                   max_candidates=sel.max_candidates,
+                                                                   top_bins=sel.top_bins), str(device))
+        proposals = propose_views(store, list(indices), hgc_method(predictor, hand, sel), sel.per_object)
         result = score_views(store, proposals, hand, ObjectLibrary(store.root), cfg.scenes.table_half_extent,
                              mode=ev.mode, friction=ev.friction)
     finally:

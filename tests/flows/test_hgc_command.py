@@ -52,3 +52,20 @@ def test_settings_and_errors(capsys):
     failing = _hgc("evaluate", "--mode", "sideways", "--data-dir", "/nonexistent")  # one line, the command named
     lines = failing.stderr.strip().splitlines()
     assert failing.returncode == 1 and len(lines) == 1 and lines[0].startswith("hgc evaluate: failed:"), failing.stderr
+
+
+def test_every_setting_is_described_where_it_is_declared():
+    """Every field of every section (whatever sections Config has) carries its meaning in its
+    ``Field(description=...)``, and ``hgc settings SECTION`` prints each name with it."""
+    from flows.hgc_command import settings_lines
+    from hgc.config import Config
+
+    for section, field in Config.model_fields.items():
+        fields = field.annotation.model_fields
+        assert fields, section
+        undescribed = [key for key, info in fields.items() if not (info.description or "").strip()]
+        assert not undescribed, f"{section}: no description for {', '.join(undescribed)}"
+        printed = settings_lines([section])
+        for key, info in fields.items():
+            assert any(f"{section}.{key} = " in line and info.description in line for line in printed), \
+                f"hgc settings {section}: {section}.{key} is not printed with its description"

@@ -241,7 +241,7 @@ def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
     out = tmp_path / "ev.pt"
     r = subprocess.run([hgc, "train-evaluator", "--config", "conf/smoke.yaml", "--data-dir", str(root),
                         "--tracking-uri", uri, "--out", str(out), "--set", "evaluator.rounds=1",
-                        "--set", "evaluate.candidates=both"], cwd=repo_root, capture_output=True, text=True,
+                        "--set", "selection.candidates=both"], cwd=repo_root, capture_output=True, text=True,
                        timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     _, _, ckpt = load_evaluator(out)
@@ -249,9 +249,9 @@ def test_grasp_evaluator_cli_rounds_and_ranking(repo_root, smoke_job, tmp_path):
     assert second["executions"] > first["executions"] and second["samples"] > first["samples"]
     assert 0.0 <= second["val/sim/success_rate"] <= 1.0 and (tmp_path / "ev-round0.pt").is_file()
     assert "round" in r.stdout and "val SR" in r.stdout
-    # the main job's evaluation ranked by its own evaluator (evaluate.ranker's default)
+    # the main job's evaluation ranked by its own evaluator (selection.ranker's default)
     evaluation = json.loads((root / "eval" / "hgc-net.json").read_text())
-    assert evaluation["evaluate"]["ranker"] == "evaluator" and evaluation["made_by"]["evaluator_sha256"]
+    assert evaluation["selection"]["ranker"] == "evaluator" and evaluation["made_by"]["evaluator_sha256"]
 
 
 @pytest.mark.slow  # in `pytest -m slow`; the default run keeps the suite under 10 min
@@ -278,8 +278,8 @@ def test_generator_trials_cli_then_a_mixed_soft_labelled_evaluator(repo_root, sm
         shutil.copytree(root / sub, data / sub)
     generate = [hgc, "generator-trials", "--config", "conf/smoke.yaml", "--data-dir", str(data), "--tracking-uri",
                 uri, "--checkpoint", str(data / "models" / "hgc-net.pt"), "--set", "evaluator.generator_per_object=2",
-                "--set", "evaluate.min_score=0", "--set", "evaluator.soft_trials=2",
-                "--set", "evaluate.pregrasp_check=false"]  # the 2-epoch smoke model's grasps rarely pass the checks
+                "--set", "selection.min_score=0", "--set", "evaluator.soft_trials=2",
+                "--set", "selection.pregrasp_check=false"]  # the 2-epoch smoke model's grasps rarely pass the checks
     r = subprocess.run(generate, cwd=repo_root, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     assert "2 batches executed now (0 already done)" in r.stdout, r.stdout
@@ -509,8 +509,8 @@ def test_checkpoint_picked_by_validation_success_in_mujoco(smoke_job, tmp_path):
     # the smoke model is tiny: send whatever it decodes (no score floor, no cloud checks) so that
     # every check executes grasps
     cfg = load_config("conf/smoke.yaml", ["train.epochs=3", "train.val_success_every=1", "train.select=val_success",
-                                          "train.threads=1", "train.device=cpu", "evaluate.min_score=0.0",
-                                          "evaluate.pregrasp_check=false", "evaluate.sweep_check=false"])
+                                          "train.threads=1", "train.device=cpu", "selection.min_score=0.0",
+                                          "selection.pregrasp_check=false", "selection.sweep_check=false"])
     hand = load_hand()
     result = train(cfg, SceneStore(root, "train"), tmp_path / "m.pt", hand.type_names, GraspCodec.from_hand(hand),
                    progress=False)

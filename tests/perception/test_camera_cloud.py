@@ -1,53 +1,24 @@
-"""Depth image in, grasps out: files and conventions checked against the scene's true surfaces,
-the file path against the in-memory cloud path, and every bad input refused in one line."""
+"""Depth image in, cloud out: files and conventions checked against the scene's true surfaces,
+and every bad input refused in one line. (The predict flow on these files: tests/flows/test_predict.py.)"""
 
 import json
 
-import mujoco
 import numpy as np
 import pytest
-from PIL import Image
 
 from hgc.config import load_config
-from hgc.geometry import matrix_to_quat
-from hgc.geometry.pinhole import Intrinsics
 from hgc.io.camera_input import CameraInputError, check_pose, parse_intrinsics, read_camera_pose, read_depth
 from hgc.perception.camera_cloud import cloud_from_depth
-from hgc.sim.camera import look_at, render_depth
+from tests.box_camera import BOX_CENTRE, BOX_HALF, SURFACE_TOL, box_sdf, write_box_camera
 
-BOX_HALF = np.array([0.05, 0.04, 0.03])  # m, a box resting on the table top (z = 0)
-BOX_CENTRE = np.array([0.03, -0.02, 0.03])
-XML = f"""<mujoco><worldbody>
-<geom type="box" size="0.4 0.4 0.02" pos="0 0 -0.02" group="0"/>
-<geom type="box" size="{' '.join(map(str, BOX_HALF))}" pos="{' '.join(map(str, BOX_CENTRE))}" group="3"/>
-</worldbody></mujoco>"""
-SURFACE_TOL = 0.002  # m, as the camera tests
 PNG_STEP = 0.0005  # m, half a millimetre: the rounding of a 16-bit PNG in mm
-
-
-def _box_sdf(p, centre, half):
-    q = np.abs(p - centre) - half
-    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
 
 
 @pytest.fixture(scope="module")
 def camera(tmp_path_factory):
     """(folder with depth.png / depth.npy / depth_mm.npy / pose.json / pose_quat.json, depth m,
-    intrinsics, camera -> table pose) of a box on the table."""
-    model = mujoco.MjModel.from_xml_string(XML)
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    k = Intrinsics(160, 120, 150.0, 152.0, 81.0, 58.5)  # not square, off centre: the raycaster renders it
-    pose = look_at([0.35, -0.3, 0.45], [0.0, 0.0, 0.0])
-    depth, _ = render_depth(model, data, pose, k, backend="raycast")
-    d = tmp_path_factory.mktemp("camera")
-    Image.fromarray(np.round(depth * 1000).astype(np.uint16)).save(d / "depth.png")
-    np.save(d / "depth.npy", depth.astype(np.float32))
-    np.save(d / "depth_mm.npy", depth.astype(np.float32) * 1000)
-    (d / "pose.json").write_text(json.dumps({"camera_to_table": pose.tolist()}))
-    (d / "pose_quat.json").write_text(json.dumps({"position": pose[:3, 3].tolist(),
-                                                  "quaternion_wxyz": matrix_to_quat(pose[:3, :3]).tolist()}))
-    return d, depth.astype(np.float64), k, pose
+    intrinsics, camera -> table pose) of a box on the table (tests/box_camera.py)."""
+    return write_box_camera(tmp_path_factory.mktemp("camera"))
 
 
 @pytest.fixture(scope="module")
@@ -65,66 +36,14 @@ def test_files_give_points_on_the_true_surfaces(camera, scenes_cfg):
         intr = parse_intrinsics(text, depth.shape[1], depth.shape[0])
         pts = cloud_from_depth(depth, intr, read_camera_pose(d / pose_file), scenes_cfg, seed=0)
         assert pts.shape == (scenes_cfg.points_per_view, 3)
-        on_box = np.abs(_box_sdf(pts.astype(float), BOX_CENTRE, BOX_HALF))
+        on_box = np.abs(box_sdf(pts.astype(float), BOX_CENTRE, BOX_HALF))
         on_table = np.abs(pts[:, 2])
         assert np.minimum(on_box, on_table).max() < SURFACE_TOL + slack
         assert (on_box < SURFACE_TOL + slack).mean() > 0.05  # the box is seen, not only the table
 
 
-def test_depth_files_give_the_selection_of_the_cloud_path(camera, tmp_path):
-    """flows.predict's function on the files gives exactly the evaluation's selection on the cloud
-    made in memory, its clusters found from that cloud: the box is one cluster, the table none."""
-    from flows.predict import predict_depth
-    from hgc.hand import load_hand
-    from hgc.io.camera_input import CameraInput
-    from hgc.perception.segmentation import segment_objects
-    from hgc.selection.cloud_selection import CloudView, select_on_cloud
-    from hgc.selection.methods import evaluation_predictor, evaluation_scorer
-
-    d, depth, k, pose = camera
-    cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
-    out = predict_depth(cfg, CameraInput(d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json"), tmp_path,
-                        top=5)
-    cloud = cloud_from_depth(depth.astype(np.float32), k, pose, cfg.scenes, seed=0)
-    labels = segment_objects(cloud)
-    on_box = _box_sdf(cloud.astype(float), BOX_CENTRE, BOX_HALF) < SURFACE_TOL
-    box = labels[on_box & (cloud[:, 2] > 0.01)]  # the box above the table band: one cluster (a few strays: none)
-    assert set(np.unique(box)) <= {-1, 0} and np.mean(box == 0) > 0.9, np.mean(box == 0)
-    assert np.all(labels[cloud[:, 2] < 0.002] == -1)  # the table: no cluster
-    expected = select_on_cloud(CloudView(cloud, labels, pose, "predict-0"), evaluation_predictor(None, cfg.evaluate),
-                               evaluation_scorer(cfg.evaluate), load_hand(), cfg).passed
-    assert out["grasps_total"] == len(expected) > 0
-    got = out["grasps"]
-    assert [g["type"] for g in got] == expected.types.tolist() and all(g["cluster"] == 0 for g in got)
-    assert np.allclose([g["position"] for g in got], expected.positions, atol=1e-6)
-    assert np.allclose([g["score"] for g in got], expected.scores, atol=1e-6)
-    triples = np.load(tmp_path / "grasps.npz")
-    assert triples["grasp_qpos"].shape == (len(expected), 27)
-    assert np.allclose(triples["grasp_qpos"][:, :3], expected.positions, atol=1e-6)  # table frame
-    assert (tmp_path / "grasps.png").stat().st_size > 10_000
-    assert json.loads((tmp_path / "grasps.json").read_text())["grasps_total"] == len(expected)
 
 
-def test_a_given_segmentation_names_the_objects(camera, tmp_path):
-    """--segmentation: a label image of the depth image's pixels (0 = no object) makes the objects;
-    a label image of another size is refused naming the option."""
-    from flows.predict import predict_depth
-    from hgc.io.camera_input import CameraInput
-
-    d, depth, k, pose = camera
-    cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
-    ids = np.zeros(depth.shape, np.uint8)
-    ids[depth < np.percentile(depth[depth > 0], 30)] = 7  # the nearest pixels: "object 7"
-    Image.fromarray(ids).save(d / "ids.png")
-    out = predict_depth(cfg, CameraInput(d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json",
-                                         segmentation=d / "ids.png"), tmp_path, top=5)
-    assert out["objects"].startswith("given") and [c["cluster"] for c in out["clusters"]] == [6]
-    assert all(g["cluster"] == 6 for g in out["grasps"] + out["rejected"])
-    Image.fromarray(ids[:-1]).save(d / "small.png")
-    with pytest.raises(CameraInputError) as e:
-        predict_depth(cfg, CameraInput(d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json",
-                                       segmentation=d / "small.png"), tmp_path)
-    _one_line(e, "--segmentation", "shape")
 
 
 def _one_line(excinfo, *words):
@@ -191,25 +110,6 @@ def test_cli_refuses_bad_input_in_one_line(camera, repo_root, tmp_path):
     assert len(lines) == 1 and "--depth-scale 0.001" in lines[0], r.stderr
 
 
-def test_the_shipped_example_view_gives_grasps_on_its_objects(repo_root, tmp_path):
-    """The repo's example depth camera files (a test view of the default data) through the
-    shipped model: grasps are predicted at points on the objects, above the table top, with
-    the hand above the table."""
-    from flows.predict import predict_depth
-    from hgc.io.camera_input import CameraInput
-
-    ex = repo_root / "examples" / "depth-camera"
-    cfg = load_config(None, ["train.device=cpu"])
-    out = predict_depth(cfg, CameraInput(ex / "depth.png", (ex / "intrinsics.txt").read_text().strip(),
-                                         ex / "camera_pose.json"), tmp_path, top=10)
-    best = out["grasps"]
-    assert out["points"] == cfg.scenes.points_per_view and len(best) >= 2
-    assert all(g["point"][2] > 0.005 for g in best), [g["point"] for g in best]  # on objects, not the table
-    assert all(g["position"][2] > 0.0 for g in best)
-    assert all(g["passed"] and g["cluster"] >= 0 for g in best)  # every ranked grasp passed the checks
-    per_cluster = [sum(g["cluster"] == c["cluster"] for g in best) for c in out["clusters"]]
-    assert max(per_cluster) <= cfg.evaluate.per_object and len(out["clusters"]) >= 2
-    assert out["rejected"] and all(g["failed_check"] in ("pregrasp", "sweep") for g in out["rejected"])
 
 
 def test_the_table_frame_found_from_the_depth_puts_the_table_at_z_0_and_the_box_on_it(camera, scenes_cfg):
@@ -268,15 +168,6 @@ def test_a_drawn_workspace_keeps_only_its_points_and_a_mask_only_its_pixels(came
         _one_line(e, "--workspace")
 
 
-def test_negative_numbers_are_values_of_every_option():
-    from flows.options import joined_negative_values
-    from flows.predict import build_parser
-
-    argv = ["--depth", "d.png", "--workspace-centre", "-0.1,0.0", "--workspace", "-0.2,-0.2,0.2,0.1", "--seed", "-3"]
-    assert joined_negative_values(argv)[2:5] == ["--workspace-centre=-0.1,0.0", "--workspace=-0.2,-0.2,0.2,0.1",
-                                                 "--seed=-3"]
-    ns = build_parser().parse_args(joined_negative_values(argv))
-    assert ns.workspace_centre == "-0.1,0.0" and ns.workspace == "-0.2,-0.2,0.2,0.1" and ns.seed == -3
 
 
 def test_a_cluster_taller_than_the_cap_or_floating_is_left_out_and_reported():
@@ -292,26 +183,3 @@ def test_a_cluster_taller_than_the_cap_or_floating_is_left_out_and_reported():
     assert (kept[:200] == 0).all() and (kept[200:] == -1).all()
     assert [t["cluster"] for t in tall] == [1, 2] and tall[0]["top_m"] > 0.5 and tall[0]["mask"][200:400].all()
     assert "taller" in tall[0]["why"] and "not on the table" in tall[1]["why"]
-
-
-def test_the_picture_draws_on_the_colour_image(camera, tmp_path):
-    """With --color the picture's top is the colour image (scaled to >= 640 px wide) with the box
-    outlined in its cluster's colour, above the 3D view."""
-    from flows.predict import predict_depth
-    from hgc.io.camera_input import CameraInput
-    from hgc.viz.camera_picture import MIN_WIDTH
-    from hgc.viz.hand_render import label_rgba
-
-    d, depth, k, pose = camera
-    colour = np.full((*depth.shape, 3), (30, 60, 200), np.uint8)  # a blue picture
-    Image.fromarray(colour).save(d / "color.png")
-    cfg = load_config(None, ["scenes.points_per_view=2048", "train.device=cpu"])
-    out = predict_depth(cfg, CameraInput(d / "depth.npy", f"{k.fx},{k.fy},{k.cx},{k.cy}", d / "pose.json",
-                                         color=d / "color.png"), tmp_path, top=5)
-    img = np.asarray(Image.open(out["picture"]).convert("RGB"))
-    scale = MIN_WIDTH / depth.shape[1]
-    top = img[: round(depth.shape[0] * scale)]
-    assert img.shape[1] == MIN_WIDTH and img.shape[0] > top.shape[0]  # the 3D view below
-    assert (np.abs(top.astype(int) - (30, 60, 200)).sum(-1) < 30).mean() > 0.5  # mostly the colour image
-    box = label_rgba([0])[0, :3].astype(int)
-    assert (np.abs(top.astype(int) - box).sum(-1) < 40).sum() > 50  # the cluster's outline

@@ -15,7 +15,7 @@ from hgc.io.camera_input import parse_intrinsics, read_camera_pose, read_depth, 
 from hgc.perception.camera_cloud import camera_cloud, camera_pose_from_depth
 from hgc.perception.objects import cloud_labels
 
-POINTS = 35000  # per view: the workspaces here are ~1.8 x the 45 cm square (docs/predict.md)
+POINTS = 20000  # per 45 cm square of table (scenes.points_per_view): the drawn workspaces are ~1.8 of them
 # capture -> clusters with a passing grasp at least, as the shipped pair gives them (docs/predict.md
 # counts the real objects by hand; the pair retrained in issue 37 reaches 5, 3 and 6 where the one
 # before reached 8, 5 and 6)
@@ -33,7 +33,7 @@ def test_predict_gives_grasps_on_the_objects_of_a_real_capture(name, repo_root, 
     d = repo_root / "examples" / "captures" / name
     r = subprocess.run([sys.executable, "-m", "flows.predict", "--depth", str(d / "depth.png"), "--intrinsics",
                         str(d / "intrinsics.json"), "--color", str(d / "color.jpg"), "--camera-pose", "auto",
-                        "--workspace-mask", str(d / "workspace_mask.png"), "--set", f"scenes.points_per_view={POINTS}",
+                        "--workspace-mask", str(d / "workspace_mask.png"),
                         "--set", "train.device=cpu", "--top", "40", "--out", str(tmp_path)],
                        cwd=repo_root, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -53,7 +53,7 @@ def test_predict_gives_grasps_on_the_objects_of_a_real_capture(name, repo_root, 
         assert mask[int(round(v)), int(round(u))], (u, v)
     left_out = {c["cluster"] for c in out["left_out"]}
     assert not left_out & {g["cluster"] for g in out["grasps"]}
-    assert len(cloud) == POINTS
+    assert len(cloud) > 1.5 * POINTS  # sampled at the training density over the drawn workspace
     assert Image.open(out["picture"]).width == 1280  # drawn on the colour image, at its size
 
 
@@ -73,8 +73,8 @@ def test_the_table_frame_from_the_depth_gives_the_clusters_of_the_hand_made_one(
     in_auto = (c.points.astype(float) @ to_auto[:3, :3].T + to_auto[:3, 3]).astype(np.float32)
     assert np.degrees(np.arccos(np.clip(to_auto[2, 2], -1, 1))) < 1.0
     assert np.abs(in_auto[np.abs(c.points[:, 2]) < 0.002, 2]).mean() < 0.004  # the hand-made table at z ~ 0
-    a, _, _ = cloud_labels(cfg.evaluate, c.points, c.pixels, depth.shape, None, 0, 0.35)
-    b, _, _ = cloud_labels(cfg.evaluate, in_auto, c.pixels, depth.shape, None, 0, 0.35)
+    a, _, _ = cloud_labels(cfg.segmentation, c.points, c.pixels, depth.shape, None, 0, 0.35)
+    b, _, _ = cloud_labels(cfg.segmentation, in_auto, c.pixels, depth.shape, None, 0, 0.35)
     assert len(np.unique(a[a >= 0])) == len(np.unique(b[b >= 0]))
     for lab in np.unique(a[a >= 0]):
         mine = a == lab

@@ -1,0 +1,34 @@
+"""Which clusters are objects on the table: a stack is, a shelf floating over the table and a post
+taller than any household object are not (each listed with why)."""
+
+import numpy as np
+
+from hgc.perception.objects import leave_out_non_objects
+
+
+def _box(rng, lo, hi, n=300):
+    return rng.uniform(lo, hi, (n, 3))
+
+
+def test_an_object_resting_on_another_is_kept_and_a_floating_shelf_is_not():
+    rng = np.random.default_rng(0)
+    cup = _box(rng, [-0.05, -0.05, 0.0], [0.03, 0.03, 0.10])  # 10 cm tall, on the table
+    lid = _box(rng, [-0.04, -0.04, 0.105], [0.02, 0.02, 0.13])  # on the cup (5 mm stereo gap)
+    on_lid = _box(rng, [-0.03, -0.03, 0.135], [0.01, 0.01, 0.16])  # a stack of three
+    shelf = _box(rng, [0.2, -0.1, 0.15], [0.3, 0.0, 0.2])  # floating 15 cm over the table, touching nothing
+    post = _box(rng, [0.1, 0.1, 0.0], [0.12, 0.12, 0.6])  # a 60 cm post: a robot's base
+    cloud = np.vstack([cup, lid, on_lid, shelf, post])
+    labels = np.repeat([0, 1, 2, 3, 4], 300)
+    kept, out = leave_out_non_objects(cloud, labels, 0.35)
+    assert (kept[:900] == labels[:900]).all() and (kept[900:] == -1).all()
+    why = {row["cluster"]: row["why"] for row in out}
+    assert set(why) == {3, 4} and "not on the table or an object" in why[3] and "taller" in why[4]
+    assert out[0]["mask"][900:1200].all() and out[0]["base_m"] > 0.14
+
+
+def test_a_cluster_longer_than_any_object_is_left_out():
+    rng = np.random.default_rng(1)
+    plate = _box(rng, [0.0, -0.3, 0.0], [0.3, 0.3, 0.02], 1200)  # 60 cm of a robot's mount plate
+    cup = _box(rng, [-0.2, -0.05, 0.0], [-0.12, 0.03, 0.10])
+    kept, out = leave_out_non_objects(np.vstack([plate, cup]), np.repeat([0, 1], [1200, 300]), 0.35)
+    assert (kept[:1200] == -1).all() and (kept[1200:] == 1).all() and "longer than 45 cm" in out[0]["why"]
