@@ -1,1 +1,2 @@
-"""Evaluation in MuJoCo: the protocol, its figures, and the methods it compares."""
+"""The benchmark: scenes, the grasp file it scores, the protocols that execute it in MuJoCo, and the
+figures. It never calls a model (the methods: ``hgc.selection``, ``hgc.baselines``)."""

@@ -13,8 +13,8 @@ Layout under the data directory::
 hashes every ``scenes.*`` setting that shapes the scenes (:data:`SHAPING_SETTINGS`) and the
 object pool, so changing one makes new scenes instead of reusing old ones. Scene ``k`` draws
 everything (objects, drop, cameras, noise, point sample) from ``make_rng(seed, "eval",
-<name without its key>, k)``, so it is the same for any number of scenes (and the same as
-before the key was added); views carry no labels (graspable
+<name without its key>, k)``, so it is the same for any number of scenes and any key; views
+carry no labels (graspable
 and labelled all False, NaN poses) until :func:`label_benchmark` labels them (in-scene
 executions, as the scenes stage does). Batches of ``scenes.scenes_per_batch`` scenes are
 written atomically; a re-run keeps the finished batches that hold the scenes asked for.
@@ -173,7 +173,7 @@ def build_eval_scenes(cfg: Config, data_dir: str | Path, seed: int, num_scenes: 
     count = min(sc.objects_per_scene, len(pool))
     key, settings = settings_key(cfg, pool)
     name = benchmark_name(source, sc.layout, count, seed, key)
-    stream = benchmark_name(source, sc.layout, count, seed, None)  # as before the key: the same scenes drawn
+    stream = benchmark_name(source, sc.layout, count, seed, None)  # the random stream: the name without its key
     root = Path(data_dir) / BENCHMARKS_DIR / name
     root.mkdir(parents=True, exist_ok=True)
     (root / "settings.json").write_text(json.dumps({"seed": seed, "objects_per_scene": count, **settings},

@@ -40,7 +40,6 @@ CONTACT_SOLIMP = "0.95 0.99 0.001"
 # The hand's contact parameters win in every contact with an object or the table: a geom of
 # higher priority gives the contact its solref, solimp, friction and condim outright (MuJoCo
 # mixes them only between equal priorities). Objects and the table keep the default 0.
-# (Up to MuJoCo 4.0 this was a solmix of 100, a 100:1 weighted mix; 4.1 removed solmix.)
 CONTACT_PRIORITY = 1
 
 

@@ -146,10 +146,10 @@ def remove_partial_writes(root: str | Path, split: str) -> int:
         if _unfinished(p):
             m = BATCH_ENTRY.match(p.name)
             by_batch.setdefault(int(m.group(1)) if m else None, []).append(p)
-    legacy = by_batch.pop(None, [])  # no batch in the name: written by a version without batch locks
-    for p in legacy:
+    unbatched = by_batch.pop(None, [])  # no batch in the name: a writer that held no batch lock
+    for p in unbatched:
         _remove(p)
-    removed = len(legacy)
+    removed = len(unbatched)
     for batch, paths in by_batch.items():
         with batch_lock(root, split, batch, wait=False) as held:
             stale = [p for p in paths if p.exists() and _unfinished(p)] if held else []

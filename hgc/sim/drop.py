@@ -7,7 +7,7 @@ more than once).
 
 Every scene has a *region*: a square on the table around a centre drawn per scene
 (``scenes.region_jitter`` around the table centre) where the objects are put. The views
-are cropped (``hgc.sim.camera.crop_region``) to the region grown by ``scenes.crop_margin``
+are cropped (``hgc.perception.depth_cloud.crop_region``) to the region grown by ``scenes.crop_margin``
 on each side, at most ``scenes.crop_extent`` wide (:func:`crop_half_extent`); the cameras
 look at the centre.
 Layouts (``scenes.layout``):
@@ -90,7 +90,7 @@ class SettledScene:
         centre: (2,) float64, the region centre (x, y), world frame, metres: the centre of
             the views' crop and (with z = 0, :attr:`target`) the cameras' look-at point.
         crop_half_extent: metres, half side of the views' crop square around ``centre``
-            (:func:`crop_half_extent`); pass both to ``hgc.sim.camera.crop_region``.
+            (:func:`crop_half_extent`); pass both to ``hgc.perception.depth_cloud.crop_region``.
     """
 
     object_ids: list[str]
