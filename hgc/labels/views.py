@@ -22,7 +22,7 @@ from hgc.io.scenes import SceneView, batch_lock, finished_batches, write_scene_b
 from hgc.labels.broadcast import broadcast_labels, unlabelled
 from hgc.labels.scene_grasps import ObjectLabels, label_scene
 from hgc.objects import ObjectLibrary
-from hgc.perception.depth_cloud import crop_region, crop_workspace, depth_to_points, drop_edge_pixels, sample_points
+from hgc.perception.depth_cloud import crop_region, crop_workspace, depth_to_points, preprocess_depth, sample_cloud
 from hgc.rng import make_rng
 from hgc.sim.camera import DepthRenderer, add_depth_noise, sample_camera_poses
 from hgc.sim.drop import SettledScene, SettleError, scene_mjcf, settle
@@ -153,16 +153,12 @@ def _render_views(records, ids, settled, cfg, rng, scene_id, labels=None, num_vi
                 depth = structured_light(depth, seen, rng)
             else:
                 depth = add_depth_noise(depth, rng, sc.depth_noise)
-            if sc.depth_filter == "edges":
-                depth = drop_edge_pixels(depth)
-            pts, pix = depth_to_points(depth, intr, cam)
+            pts, pix = depth_to_points(preprocess_depth(depth, sc.depth_filter), intr, cam)
             keep = crop_workspace(pts, sc.workspace) & crop_region(pts, settled.centre, settled.crop_half_extent)
-            pts, pix = pts[keep], pix[keep]
-            if len(pts) == 0:
+            if not keep.any():
                 raise RuntimeError(f"{scene_id} view {v}: no points in the workspace; check scenes.camera_distance "
                                    f"and scenes.workspace")
-            pick = sample_points(len(pts), sc.points_per_view, rng)
-            pts, pix = pts[pick], pix[pick]
+            pts, pix = sample_cloud(pts, pix, keep, sc.points_per_view, rng)
             obj_index = geom_to_object[gid.reshape(-1)[pix]]
             if labels is None:
                 lab = unlabelled(len(pts))

@@ -28,8 +28,8 @@ from hgc.perception.depth_cloud import (
     camera_points,
     crop_region,
     crop_workspace,
-    drop_edge_pixels,
-    sample_points,
+    preprocess_depth,
+    sample_cloud,
     to_frame,
 )
 from hgc.perception.table_frame import TableFrameError, check_table_pose, find_table_frame
@@ -103,9 +103,7 @@ def camera_cloud(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndar
     Raises: CameraInputError naming what to change (no valid pixels, units, a pose that is
         not a rotation or disagrees with the table, nothing seen in the workspace).
     """
-    depth = check_depth(depth, intrinsics)
-    if scenes.depth_filter == "edges":
-        depth = drop_edge_pixels(depth)
+    depth = preprocess_depth(check_depth(depth, intrinsics), scenes.depth_filter)
     cam, pixels = camera_points(depth, intrinsics)
     if camera_pose is None:
         pose = camera_pose_from_depth(depth, intrinsics, seed, cam)
@@ -143,10 +141,9 @@ def camera_cloud(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndar
             f"depth: {int(keep.sum())} of {len(pts)} valid pixels fall in the table's workspace ({where}, "
             f"0 <= z <= {scenes.workspace:g} m); check --camera-pose (camera -> table frame, table top at z = 0, "
             f"OpenCV axes: x right, y down, z forward; or auto) and the workspace")
-    pts, pixels = pts[keep], pixels[keep]
-    chosen = sample_points(len(pts), points_for_footprint(pts, scenes.points_per_view, scenes.crop_extent),
-                           np.random.default_rng(seed))
-    return CameraCloud(pts[chosen], pixels[chosen], pose, source)
+    count = points_for_footprint(pts[keep], scenes.points_per_view, scenes.crop_extent)
+    pts, pixels = sample_cloud(pts, pixels, keep, count, np.random.default_rng(seed))
+    return CameraCloud(pts, pixels, pose, source)
 
 
 def cloud_with_pixels(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndarray, scenes: ScenesConfig,

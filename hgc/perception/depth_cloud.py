@@ -57,6 +57,17 @@ def drop_edge_pixels(depth: np.ndarray, jump: float = FLYING_JUMP) -> np.ndarray
     return out
 
 
+def preprocess_depth(depth: np.ndarray, depth_filter: str) -> np.ndarray:
+    """The depth pre-processing a robot runs before it makes a cloud (``scenes.depth_filter``):
+    ``"none"`` (as read) or ``"edges"`` (:func:`drop_edge_pixels`); the scenes stage's views and
+    ``hgc predict`` both run it."""
+    if depth_filter == "edges":
+        return drop_edge_pixels(depth)
+    if depth_filter != "none":
+        raise ValueError(f"depth_filter {depth_filter!r}: use none or edges (scenes.depth_filter)")
+    return depth
+
+
 def to_frame(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """(K, 3) float32 ``points`` (K, 3) float64 moved by the (4, 4) ``pose`` (camera -> world)."""
     pose = np.asarray(pose, dtype=float)
@@ -134,3 +145,16 @@ def sample_points(n: int, count: int, rng: np.random.Generator) -> np.ndarray:
     else:
         idx = np.concatenate([np.arange(n), rng.integers(0, n, count - n)])
     return np.sort(idx).astype(np.int64)
+
+
+def sample_cloud(points: np.ndarray, pixels: np.ndarray, keep: np.ndarray, count: int,
+                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The network's fixed-size cloud: ``count`` of the kept points (:func:`sample_points`), with
+    their pixels; the same draw for a simulated view and a camera's picture.
+
+    Args: points: (K, 3) table frame. pixels: (K,) int64 flat pixel index. keep: (K,) bool, the
+        workspace's points. Returns: (count, 3) points and (count,) pixels, in pixel order.
+    """
+    points, pixels = points[keep], pixels[keep]
+    chosen = sample_points(len(points), count, rng)
+    return points[chosen], pixels[chosen]

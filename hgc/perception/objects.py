@@ -9,20 +9,28 @@ import numpy as np
 
 MAX_BASE = 0.05  # m: a cluster whose lowest point is higher than this does not stand on the table
 MAX_EXTENT = 0.45  # m across the table: longer than the network's whole crop (scenes.crop_extent) is no object
+PLANE_THICKNESS = 0.005  # m, std across a flat surface's plane: the sensor's noise, thinner than any object
+UPRIGHT_NORMAL = 0.35  # |n_z| of an upright surface's normal (within ~20 deg of horizontal)
+PLANE_SPAN = 0.1  # m, the flat surface's length (4 std along its main axis) from which it is no object's face
 RESTING_BAND = 0.01  # m above a cluster's lowest point: the points it rests on another with
 RESTING_GAP = 0.02  # m: those points this close to another cluster's rest on it (a stereo gap between the two)
 RESTING_SHARE = 0.3  # of those points: the share that must be that close
 
 
 def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
-                 segmentation: str | Path | None, seed: int, max_height: float) -> tuple[np.ndarray, str, list[dict]]:
+                 segmentation: str | Path | None, seed: int, max_height: float,
+                 color: np.ndarray | None = None) -> tuple[np.ndarray, str, list[dict]]:
     """((N,) int64 object label per cloud point, -1 = none; where the labels came from; the
     clusters that are not objects on the table, :func:`leave_out_non_objects`'s rows): the given
     segmentation image's ids (minus 1: its 0 = no object), or clusters found from the cloud (the
-    evaluation's segmenter; the tall ones left out before long clusters are cut, so a wall is
-    left out whole).
+    evaluation's segmenter; the non-objects left out whole before any cut). Then, with the
+    colour image, clusters are cut where touching objects differ in colour
+    (``hgc.perception.colour_split``: a long object of one colour stays whole); without it,
+    clusters longer than ``seg.cluster_split`` are cut by geometry (``split_long``).
 
     Args: seg: the segmentation settings (``table_distance``, ``cluster_radius``, ``cluster_split``).
+        cloud: (N, 3) m, table frame. pixels: (N,) int64 each point's flat pixel index in the
+        (H, W) = ``shape`` image. color: (H, W, 3) uint8 registered to the depth, or None.
     """
     if segmentation:
         from hgc.io.camera_input import read_segmentation
@@ -30,10 +38,19 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
         given = read_segmentation(segmentation, shape).ravel()[pixels] - 1
         kept, left_out = leave_out_non_objects(cloud, given, max_height)
         return kept, f"given: {segmentation}", left_out
-    from hgc.perception.segmentation import segment_objects, split_long
+    from hgc.perception.segmentation import MIN_CLUSTER, segment_objects, split_long
 
     whole = segment_objects(cloud, seg.table_distance, seg.cluster_radius, seed=seed, split=0.0)
     kept, left_out = leave_out_non_objects(cloud, whole, max_height)
+    if color is not None:
+        from hgc.perception.colour_split import split_by_colour
+
+        rgb = np.asarray(color).reshape(-1, 3)[pixels]
+        pieces = split_by_colour(cloud, kept, rgb, seg.cluster_radius, MIN_CLUSTER, seed)
+        pieces, more = leave_out_non_objects(cloud, pieces, max_height)  # a wall's foot cut from an object
+        return (pieces,
+                "clusters (hgc.perception: table plane by RANSAC, DBSCAN above it, non-objects left out, "
+                "cut where the colour image tells touching objects apart)", left_out + more)
     return (split_long(cloud, kept, seg.cluster_split, seed), "clusters (hgc.perception.segmentation: table plane by "
             "RANSAC, DBSCAN above it, non-objects left out, long ones cut)", left_out)
 
@@ -44,7 +61,8 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
     a wall), it is longer across the table than ``max_extent`` (a robot's mount plate, a shelf;
-    ``main_extent``), or it floats: its lowest point lies above ``max_base`` and not on an object that
+    ``main_extent``), it is one flat upright surface (:func:`_vertical_plane`: the foot of a wall
+    the workspace cuts off), or it floats: its lowest point lies above ``max_base`` and not on an object that
     stands (a piece of a wall or a shelf; an object resting on another one is kept, however high
     the stack: its lowest points within :data:`RESTING_GAP` of the one below).
 
@@ -61,7 +79,8 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     top = {c: float(cloud[mask[c], 2].max()) for c in clusters}
     base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
     extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
-    fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent}
+    wall = {c for c in clusters if _vertical_plane(cloud[mask[c]])}
+    fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent and c not in wall}
     standing = {c for c in fits if base[c] <= max_base}
     floating = [c for c in sorted(fits) if base[c] > max_base]
     while floating:  # stacks: an object on one that stands stands too
@@ -77,12 +96,24 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
             continue
         why = (f"taller than {100 * max_height:.0f} cm" if top[c] > max_height else
                f"longer than {100 * max_extent:.0f} cm across the table" if extent[c] > max_extent else
+               "a vertical plane (a wall, a board)" if c in wall else
                f"not on the table or an object (lowest point {100 * base[c]:.0f} cm up)")
         out.append({"cluster": c, "points": int(mask[c].sum()), "top_m": round(top[c], 4),
                     "base_m": round(base[c], 4), "centre": cloud[mask[c]].mean(0).round(4).tolist(), "why": why,
                     "mask": mask[c]})
         labels[mask[c]] = -1
     return labels, out
+
+
+def _vertical_plane(points: np.ndarray) -> bool:
+    """Whether a cluster is one flat upright surface: its points within :data:`PLANE_THICKNESS`
+    (std) of a plane whose normal lies within :data:`UPRIGHT_NORMAL` of horizontal, spanning at
+    least :data:`PLANE_SPAN` (an object shows more than one face to a camera above the table)."""
+    centred = points - points.mean(0)
+    values, vectors = np.linalg.eigh(centred.T @ centred / max(len(points) - 1, 1))
+    thickness, normal = np.sqrt(max(values[0], 0.0)), vectors[:, 0]
+    return bool(thickness < PLANE_THICKNESS and abs(normal[2]) < UPRIGHT_NORMAL
+                and 4 * np.sqrt(values[2]) > PLANE_SPAN)
 
 
 def _rests_on(points: np.ndarray, base: float, below) -> bool:

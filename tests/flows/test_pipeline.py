@@ -390,16 +390,17 @@ def check_evaluation(repo_root, root, uri: str, runs) -> None:
             assert res["labelled_scene_root"].endswith("labelled") and res["attempts"] > 0
             assert res["success_rate"] >= 0.8, res["success_rate"]  # its labels lifted when they were made
         if method == "hgc" and "--checkpoint" in extra:
-            check_scoring_the_file(repo_root, root, uri, res)
+            tracked += check_scoring_the_file(repo_root, root, uri, res)
         if "evaluate.segmentation=clusters" in extra:  # objects found from the cloud alone stood for the stored ones
             seg = res["segmentation"]
             assert seg["objects"] > 0 and seg["clusters"] > 0 and seg["missed"] < seg["objects"], seg
     assert len(client.search_runs([exp.experiment_id])) == before + tracked  # one MLflow run each protocol
 
 
-def check_scoring_the_file(repo_root, root, uri: str, res: dict) -> None:
+def check_scoring_the_file(repo_root, root, uri: str, res: dict) -> int:
     """`flows.evaluate --grasps FILE` on the grasp file an evaluation wrote: the same figures, no
-    model run; a file with a grasp on an object the view lacks: one line naming the grasp."""
+    model run; a file with a grasp on an object the view lacks: one line naming the grasp, before
+    any run starts. Returns the MLflow runs it logged (1)."""
     import json
 
     import numpy as np
@@ -423,6 +424,7 @@ def check_scoring_the_file(repo_root, root, uri: str, res: dict) -> None:
                        cwd=repo_root, env=dict(os.environ), capture_output=True, text=True, timeout=600)
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 1 and "bad-grasps.npz: grasp 0 is sent to object" in lines[-1], r.stderr[-2000:]
+    return 1
 
 
 def check_protocols(res: dict) -> None:

@@ -79,5 +79,6 @@ def test_truncated_checkpoint_is_a_value_error_naming_the_file(tmp_path, keep):
     f = tmp_path / "cut.pt"
     f.write_bytes(data[:int(len(data) * keep) if isinstance(keep, float) else keep])
     for load in (load_checkpoint, GraspPredictor.from_checkpoint):
-        with pytest.raises(ValueError, match=r"cut\.pt: not a readable torch checkpoint \(truncated or corrupt\)"):
+        with pytest.raises(ValueError, match=r"cut\.pt: not a readable checkpoint \(truncated, corrupt") as e:
             load(f)
+        assert "weights_only" not in str(e.value) and "--checkpoint" in str(e.value)  # no torch advice to follow
