@@ -19,7 +19,10 @@ import numpy as np
 from hgc.perception.segmentation import TABLE_DISTANCE, fit_table_plane
 
 PLANE_SAMPLE = 20000  # camera points the plane is fitted on (a random subset; RANSAC needs no more)
-MIN_TABLE_SHARE = 0.2  # of the fitted points within the inlier band: fewer, and no table was found
+MIN_TABLE_SHARE = 0.2  # of the fitted points within the inlier band: fewer, and the table is looked for among planes
+MIN_PLANE_SHARE = 0.08  # ... each holding this share at least (a coffee table amid carpet: ~15%)
+MAX_PLANES = 4  # planes fitted one after another in that search
+PARALLEL_DEG = 10.0  # planes within this of the largest's orientation: floor and table (walls stand across)
 MAX_TILT_DEG = 5.0  # a given pose whose cloud's table plane tilts more than this off z = 0 is refused
 MAX_OFFSET = 0.03  # m: ... or whose plane passes more than this above or below the origin
 
@@ -50,6 +53,34 @@ def _plane_in_camera(points: np.ndarray, distance: float, seed: int) -> tuple[np
     return n, p0, share
 
 
+def _table_among_planes(points: np.ndarray, distance: float, seed: int,
+                        largest: tuple[np.ndarray, np.ndarray, float]) -> tuple[np.ndarray, np.ndarray, float]:
+    """(normal, point, share) of the table: of the planes found one after another (each fit's
+    inliers removed, :data:`MAX_PLANES`) that lie parallel to the largest (within
+    :data:`PARALLEL_DEG`: the floor and the table; a wall stands across them), the one nearest the
+    camera (a table stands above the floor), counting the largest if it holds ``MIN_TABLE_SHARE``
+    and the others if they hold :data:`MIN_PLANE_SHARE`. A view whose largest plane is the table
+    and shows no nearer parallel one keeps the largest.
+
+    Raises: TableFrameError when no plane holds that much.
+    """
+    planes, rest = [largest], points
+    for k in range(1, MAX_PLANES):
+        n, p0, _ = planes[-1]
+        rest = rest[np.abs((rest - p0) @ n) > distance]
+        if len(rest) < MIN_PLANE_SHARE * len(points):
+            break
+        n, p0, share = _plane_in_camera(rest, distance, seed + k)
+        planes.append((n, p0, share * len(rest) / len(points)))
+    ref = largest[0]
+    parallel = [p for p in planes if p[2] >= MIN_PLANE_SHARE and abs(p[0] @ ref) >= np.cos(np.radians(PARALLEL_DEG))]
+    if largest[2] < MIN_TABLE_SHARE and len(parallel) < 2:  # no dominant plane, and no floor-and-table pair
+        raise TableFrameError(f"--camera-pose auto: the largest plane in the depth holds {largest[2]:.0%} of the "
+                              f"points (a table needs {MIN_TABLE_SHARE:.0%}, or {MIN_PLANE_SHARE:.0%} above a "
+                              "floor): no table in view; give --camera-pose FILE")
+    return min(parallel, key=lambda p: abs(p[0] @ p[1]))  # the nearest to the optical centre
+
+
 def find_table_frame(camera_points: np.ndarray, distance: float = TABLE_DISTANCE, seed: int = 0) -> TableFrame:
     """The table frame of a camera's cloud.
 
@@ -57,15 +88,15 @@ def find_table_frame(camera_points: np.ndarray, distance: float = TABLE_DISTANCE
         camera_points: (N, 3) float m, the camera's OpenCV optical frame (x right, y down, z forward),
             valid pixels only. distance: m, the plane's inlier band. seed: RANSAC and the subset.
     Returns: the :class:`TableFrame`.
-    Raises: TableFrameError when no plane holds ``MIN_TABLE_SHARE`` of the points.
+    Raises: TableFrameError when no plane holds ``MIN_TABLE_SHARE`` of the points and no two
+        parallel planes hold ``MIN_PLANE_SHARE`` (:func:`_table_among_planes`).
     """
     pts = np.asarray(camera_points, dtype=float).reshape(-1, 3)
     rng = np.random.default_rng(seed)
     sub = pts[rng.choice(len(pts), PLANE_SAMPLE, replace=False)] if len(pts) > PLANE_SAMPLE else pts
     n, p0, share = _plane_in_camera(sub, distance, seed)
-    if share < MIN_TABLE_SHARE:
-        raise TableFrameError(f"--camera-pose auto: the largest plane in the depth holds {share:.0%} of the points "
-                              f"(at least {MIN_TABLE_SHARE:.0%} needed): no table in view; give --camera-pose FILE")
+    # the floor may be the largest plane (a small table amid carpet): the table is the nearest parallel one
+    n, p0, share = _table_among_planes(sub, distance, seed, (n, p0, share))
     height = (sub - p0) @ n
     foot = np.median(sub[np.abs(height) <= distance], axis=0)
     origin = foot - ((foot - p0) @ n) * n  # onto the plane
