@@ -17,7 +17,7 @@ table needs no setting tuned by hand (``hgc.selection.tiling`` cuts it for the n
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,17 +37,22 @@ from hgc.perception.table_frame import TableFrameError, check_table_pose, find_t
 MIN_CLOUD = 256  # points left after the crop below which the view is refused (too little seen)
 CHECK_SAMPLE = 20000  # points of the crop square the given pose's table plane is checked on
 FOOTPRINT_CELL = 0.01  # m, the grid a workspace's area on the table is counted on
+CONTEXT_POINTS = 30000  # points kept of what lies outside the workspace (a wall's or a robot's shape, not detail)
+CONTEXT_ABOVE = 0.006  # m over the table plane: context points (the table itself is no structure)
 
 
 @dataclass(frozen=True)
 class CameraCloud:
     """points: (P, 3) float32 table frame, m. pixels: (P,) int64 flat pixel index ``v * W + u`` of
-    each point. camera_pose: (4, 4) camera -> table, as given or found. pose_source: how."""
+    each point. camera_pose: (4, 4) camera -> table, as given or found. pose_source: how.
+    context: (M, 3) float32 table frame, what the camera saw above the table outside the
+    workspace (at most :data:`CONTEXT_POINTS`): the walls and robots a cluster may be the foot of."""
 
     points: np.ndarray
     pixels: np.ndarray
     camera_pose: np.ndarray
     pose_source: str
+    context: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
 
 
 def points_for_footprint(points: np.ndarray, points_per_view: int, crop_extent: float) -> int:
@@ -142,8 +147,11 @@ def camera_cloud(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndar
             f"0 <= z <= {scenes.workspace:g} m); check --camera-pose (camera -> table frame, table top at z = 0, "
             f"OpenCV axes: x right, y down, z forward; or auto) and the workspace")
     count = points_for_footprint(pts[keep], scenes.points_per_view, scenes.crop_extent)
+    outside = np.flatnonzero(~keep & (pts[:, 2] > CONTEXT_ABOVE))
+    context = pts[np.sort(np.random.default_rng(seed).choice(outside, min(len(outside), CONTEXT_POINTS),
+                                                              replace=False))]
     pts, pixels = sample_cloud(pts, pixels, keep, count, np.random.default_rng(seed))
-    return CameraCloud(pts, pixels, pose, source)
+    return CameraCloud(pts, pixels, pose, source, context)
 
 
 def cloud_with_pixels(depth: np.ndarray, intrinsics: Intrinsics, camera_pose: np.ndarray, scenes: ScenesConfig,

@@ -12,6 +12,9 @@ MAX_EXTENT = 0.45  # m across the table: longer than the network's whole crop (s
 PLANE_THICKNESS = 0.005  # m, std across a flat surface's plane: the sensor's noise, thinner than any object
 UPRIGHT_NORMAL = 0.35  # |n_z| of an upright surface's normal (within ~20 deg of horizontal)
 PLANE_SPAN = 0.1  # m, the flat surface's length (4 std along its main axis) from which it is no object's face
+STRUCTURE_GAP = 0.015  # m: context points this close belong to one structure
+FOOT_GAP = 0.01  # m: a cluster's points this close to a tall structure beyond the workspace touch it
+FOOT_SHARE = 0.1  # of its points: a wall's foot touches the wall along its length (an apple beside it: none)
 RESTING_BAND = 0.01  # m above a cluster's lowest point: the points it rests on another with
 RESTING_GAP = 0.02  # m: those points this close to another cluster's rest on it (a stereo gap between the two)
 RESTING_SHARE = 0.3  # of those points: the share that must be that close
@@ -19,7 +22,8 @@ RESTING_SHARE = 0.3  # of those points: the share that must be that close
 
 def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, int],
                  segmentation: str | Path | None, seed: int, max_height: float,
-                 color: np.ndarray | None = None) -> tuple[np.ndarray, str, list[dict]]:
+                 color: np.ndarray | None = None,
+                 context: np.ndarray | None = None) -> tuple[np.ndarray, str, list[dict]]:
     """((N,) int64 object label per cloud point, -1 = none; where the labels came from; the
     clusters that are not objects on the table, :func:`leave_out_non_objects`'s rows): the given
     segmentation image's ids (minus 1: its 0 = no object), or clusters found from the cloud (the
@@ -31,6 +35,7 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
     Args: seg: the segmentation settings (``table_distance``, ``cluster_radius``, ``cluster_split``).
         cloud: (N, 3) m, table frame. pixels: (N,) int64 each point's flat pixel index in the
         (H, W) = ``shape`` image. color: (H, W, 3) uint8 registered to the depth, or None.
+        context: (M, 3) m what the camera saw outside the workspace (``CameraCloud.context``).
     """
     if segmentation:
         from hgc.io.camera_input import read_segmentation
@@ -45,29 +50,34 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
     if color is not None:
         from hgc.perception.colour_split import split_by_colour
 
-        rgb = np.asarray(color).reshape(-1, 3)[pixels]
-        pieces = split_by_colour(cloud, kept, rgb, seg.cluster_radius, MIN_CLUSTER, seed)
-        pieces, more = leave_out_non_objects(cloud, pieces, max_height)  # a wall's foot cut from an object
-        return (pieces,
-                "clusters (hgc.perception: table plane by RANSAC, DBSCAN above it, non-objects left out, "
-                "cut where the colour image tells touching objects apart)", left_out + more)
-    return (split_long(cloud, kept, seg.cluster_split, seed), "clusters (hgc.perception.segmentation: table plane by "
-            "RANSAC, DBSCAN above it, non-objects left out, long ones cut)", left_out)
+        pieces = split_by_colour(cloud, kept, np.asarray(color).reshape(-1, 3)[pixels], seg.cluster_radius,
+                                 MIN_CLUSTER, seed)
+        how = "cut where the colour image tells touching objects apart"
+    else:
+        pieces, how = split_long(cloud, kept, seg.cluster_split, seed), "long ones cut"
+    # the pieces again: a wall's foot cut from an object, and what touches a structure beyond the workspace
+    pieces, more = leave_out_non_objects(cloud, pieces, max_height, context=context)
+    return (pieces, f"clusters (hgc.perception: table plane by RANSAC, DBSCAN above it, non-objects left out, {how})",
+            left_out + more)
 
 
 def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: float,
-                          max_base: float = MAX_BASE, max_extent: float = MAX_EXTENT) -> tuple[np.ndarray, list[dict]]:
+                          max_base: float = MAX_BASE, max_extent: float = MAX_EXTENT,
+                          context: np.ndarray | None = None) -> tuple[np.ndarray, list[dict]]:
     """(labels with every cluster that is not an object on the table set to -1, one row per such
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
     a wall), it is longer across the table than ``max_extent`` (a robot's mount plate, a shelf;
     ``main_extent``), it is one flat upright surface (:func:`_vertical_plane`: the foot of a wall
-    the workspace cuts off), or it floats: its lowest point lies above ``max_base`` and not on an object that
+    the workspace cuts off), it is the foot of a structure beyond the workspace taller than
+    ``max_height`` (:func:`_tall_beyond`: a wall or a robot the workspace cuts, seen in
+    ``context``), or it floats: its lowest point lies above ``max_base`` and not on an object that
     stands (a piece of a wall or a shelf; an object resting on another one is kept, however high
     the stack: its lowest points within :data:`RESTING_GAP` of the one below).
 
     Args: cloud: (N, 3) float m, table frame. labels: (N,) int, -1 = none. max_height, max_base:
-        m above z = 0.
+        m above z = 0. context: (M, 3) m, what the camera saw outside the workspace, above the
+        table (``CameraCloud.context``); None: not looked at.
     """
     from scipy.spatial import cKDTree
 
@@ -80,6 +90,10 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
     extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
     wall = {c for c in clusters if _vertical_plane(cloud[mask[c]])}
+    beyond = _tall_beyond(context, max_height) if context is not None and len(context) else None
+    foot = {c for c in clusters if beyond is not None
+            and np.mean(beyond.query(cloud[mask[c]], distance_upper_bound=FOOT_GAP)[0] < FOOT_GAP) >= FOOT_SHARE}
+    wall |= foot
     fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent and c not in wall}
     standing = {c for c in fits if base[c] <= max_base}
     floating = [c for c in sorted(fits) if base[c] > max_base]
@@ -96,6 +110,7 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
             continue
         why = (f"taller than {100 * max_height:.0f} cm" if top[c] > max_height else
                f"longer than {100 * max_extent:.0f} cm across the table" if extent[c] > max_extent else
+               f"the foot of a structure taller than {100 * max_height:.0f} cm beyond the workspace" if c in foot else
                "a vertical plane (a wall, a board)" if c in wall else
                f"not on the table or an object (lowest point {100 * base[c]:.0f} cm up)")
         out.append({"cluster": c, "points": int(mask[c].sum()), "top_m": round(top[c], 4),
@@ -103,6 +118,23 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
                     "mask": mask[c]})
         labels[mask[c]] = -1
     return labels, out
+
+
+def _tall_beyond(context: np.ndarray, max_height: float):
+    """A KD-tree of the context points that belong to structures rising above ``max_height``
+    (connected at :data:`STRUCTURE_GAP`), or None when there are none."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    pts = np.asarray(context, dtype=float)
+    pairs = cKDTree(pts).query_pairs(STRUCTURE_GAP, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
+    _, piece = connected_components(graph, directed=False)
+    top = np.full(piece.max() + 1, -np.inf)
+    np.maximum.at(top, piece, pts[:, 2])
+    tall = pts[top[piece] > max_height]
+    return cKDTree(tall) if len(tall) else None
 
 
 def _vertical_plane(points: np.ndarray) -> bool:

@@ -96,7 +96,7 @@ def grasps_from_camera(cfg, camera: CameraInput, predictor, scorer, hand: Hand, 
     cc = camera_cloud(f.depth, f.intrinsics, f.camera_pose, cfg.scenes, seed, camera.centre, f.workspace, f.mask)
     t1 = time.perf_counter()
     labels, source, left_out = cloud_labels(cfg.segmentation, cc.points, cc.pixels, f.depth.shape, camera.segmentation,
-                                            seed, camera.max_height, f.color)
+                                            seed, camera.max_height, f.color, cc.context)
     t2 = time.perf_counter()
     tiled = TiledPredictor(predictor, cfg.scenes.crop_extent, cfg.scenes.points_per_view, seed) \
         if predictor is not None else None
