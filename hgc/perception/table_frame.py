@@ -23,6 +23,8 @@ MIN_TABLE_SHARE = 0.2  # of the fitted points within the inlier band: fewer, and
 MIN_PLANE_SHARE = 0.08  # ... each holding this share at least (a coffee table amid carpet: ~15%)
 MAX_PLANES = 4  # planes fitted one after another in that search
 PARALLEL_DEG = 10.0  # planes within this of the largest's orientation: floor and table (walls stand across)
+MIN_TABLE_RISE = 0.15  # m nearer the camera than the largest plane: a table over the floor (not the table's
+# own second band, a tray, a book)
 MAX_TILT_DEG = 5.0  # a given pose whose cloud's table plane tilts more than this off z = 0 is refused
 MAX_OFFSET = 0.03  # m: ... or whose plane passes more than this above or below the origin
 
@@ -57,8 +59,9 @@ def _table_among_planes(points: np.ndarray, distance: float, seed: int,
                         largest: tuple[np.ndarray, np.ndarray, float]) -> tuple[np.ndarray, np.ndarray, float]:
     """(normal, point, share) of the table: of the planes found one after another (each fit's
     inliers removed, :data:`MAX_PLANES`) that lie parallel to the largest (within
-    :data:`PARALLEL_DEG`: the floor and the table; a wall stands across them), the one nearest the
-    camera (a table stands above the floor), counting the largest if it holds ``MIN_TABLE_SHARE``
+    :data:`PARALLEL_DEG`: the floor and the table; a wall stands across them) and lie at least
+    :data:`MIN_TABLE_RISE` nearer the camera than the largest, the nearest (a table stands above the
+    floor), counting the largest if it holds ``MIN_TABLE_SHARE``
     and the others if they hold :data:`MIN_PLANE_SHARE`. A view whose largest plane is the table
     and shows no nearer parallel one keeps the largest.
 
@@ -78,7 +81,9 @@ def _table_among_planes(points: np.ndarray, distance: float, seed: int,
         raise TableFrameError(f"--camera-pose auto: the largest plane in the depth holds {largest[2]:.0%} of the "
                               f"points (a table needs {MIN_TABLE_SHARE:.0%}, or {MIN_PLANE_SHARE:.0%} above a "
                               "floor): no table in view; give --camera-pose FILE")
-    return min(parallel, key=lambda p: abs(p[0] @ p[1]))  # the nearest to the optical centre
+    far = abs(ref @ largest[1])  # the largest plane's distance from the optical centre
+    above = [p for p in parallel if p is largest or far - abs(p[0] @ p[1]) >= MIN_TABLE_RISE]
+    return min(above, key=lambda p: abs(p[0] @ p[1]))  # the nearest to the optical centre
 
 
 def find_table_frame(camera_points: np.ndarray, distance: float = TABLE_DISTANCE, seed: int = 0) -> TableFrame:
