@@ -9,14 +9,13 @@ import numpy as np
 
 MAX_BASE = 0.05  # m: a cluster whose lowest point is higher than this does not stand on the table
 MAX_EXTENT = 0.45  # m across the table: longer than the network's whole crop (scenes.crop_extent) is no object
-PLANE_THICKNESS = 0.005  # m, std across a flat surface's plane: the sensor's noise, thinner than any object
-UPRIGHT_NORMAL = 0.35  # |n_z| of an upright surface's normal (within ~20 deg of horizontal)
-PLANE_SPAN = 0.1  # m, the flat surface's length (4 std along its main axis) from which it is no object's face
 STRUCTURE_GAP = 0.015  # m: context points this close belong to one structure
 FOOT_GAP = 0.01  # m: a cluster's points this close to a tall structure beyond the workspace touch it
 FOOT_SHARE = 0.1  # of its points: a wall's foot touches the wall along its length (an apple beside it: none)
 RESTING_BAND = 0.01  # m above a cluster's lowest point: the points it rests on another with
-RESTING_GAP = 0.02  # m: those points this close to another cluster's rest on it (a stereo gap between the two)
+RESTING_GAP = 0.02  # m: the top of what is under those points lies at most this far below them (a stereo gap)
+RESTING_LEVEL = 0.005  # m ... and not higher than this above them (beside a taller side is not on it)
+RESTING_REACH = 0.015  # m across (x, y) around each of those points: what is under it
 RESTING_SHARE = 0.3  # of those points: the share that must be that close
 
 
@@ -68,12 +67,11 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
     a wall), it is longer across the table than ``max_extent`` (a robot's mount plate, a shelf;
-    ``main_extent``), it is one flat upright surface (:func:`_vertical_plane`: the foot of a wall
-    the workspace cuts off), it is the foot of a structure beyond the workspace taller than
+    ``main_extent``), it is the foot of a structure beyond the workspace taller than
     ``max_height`` (:func:`_tall_beyond`: a wall or a robot the workspace cuts, seen in
     ``context``), or it floats: its lowest point lies above ``max_base`` and not on an object that
     stands (a piece of a wall or a shelf; an object resting on another one is kept, however high
-    the stack: its lowest points within :data:`RESTING_GAP` of the one below).
+    the stack: :func:`_rests_on`).
 
     Args: cloud: (N, 3) float m, table frame. labels: (N,) int, -1 = none. max_height, max_base:
         m above z = 0. context: (M, 3) m, what the camera saw outside the workspace, above the
@@ -89,17 +87,16 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     top = {c: float(cloud[mask[c], 2].max()) for c in clusters}
     base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
     extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
-    wall = {c for c in clusters if _vertical_plane(cloud[mask[c]])}
     beyond = _tall_beyond(context, max_height) if context is not None and len(context) else None
     foot = {c for c in clusters if beyond is not None
             and np.mean(beyond.query(cloud[mask[c]], distance_upper_bound=FOOT_GAP)[0] < FOOT_GAP) >= FOOT_SHARE}
-    wall |= foot
-    fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent and c not in wall}
+    fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent and c not in foot}
     standing = {c for c in fits if base[c] <= max_base}
     floating = [c for c in sorted(fits) if base[c] > max_base]
     while floating:  # stacks: an object on one that stands stands too
-        tree = cKDTree(cloud[np.isin(labels, sorted(standing))]) if standing else None
-        resting = [c for c in floating if tree is not None and _rests_on(cloud[mask[c]], base[c], tree)]
+        under = cloud[np.isin(labels, sorted(standing))]
+        below = (cKDTree(under[:, :2]), under[:, 2]) if standing else None
+        resting = [c for c in floating if below is not None and _rests_on(cloud[mask[c]], base[c], below)]
         if not resting:
             break
         standing |= set(resting)
@@ -111,7 +108,6 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
         why = (f"taller than {100 * max_height:.0f} cm" if top[c] > max_height else
                f"longer than {100 * max_extent:.0f} cm across the table" if extent[c] > max_extent else
                f"the foot of a structure taller than {100 * max_height:.0f} cm beyond the workspace" if c in foot else
-               "a vertical plane (a wall, a board)" if c in wall else
                f"not on the table or an object (lowest point {100 * base[c]:.0f} cm up)")
         out.append({"cluster": c, "points": int(mask[c].sum()), "top_m": round(top[c], 4),
                     "base_m": round(base[c], 4), "centre": cloud[mask[c]].mean(0).round(4).tolist(), "why": why,
@@ -137,20 +133,15 @@ def _tall_beyond(context: np.ndarray, max_height: float):
     return cKDTree(tall) if len(tall) else None
 
 
-def _vertical_plane(points: np.ndarray) -> bool:
-    """Whether a cluster is one flat upright surface: its points within :data:`PLANE_THICKNESS`
-    (std) of a plane whose normal lies within :data:`UPRIGHT_NORMAL` of horizontal, spanning at
-    least :data:`PLANE_SPAN` (an object shows more than one face to a camera above the table)."""
-    centred = points - points.mean(0)
-    values, vectors = np.linalg.eigh(centred.T @ centred / max(len(points) - 1, 1))
-    thickness, normal = np.sqrt(max(values[0], 0.0)), vectors[:, 0]
-    return bool(thickness < PLANE_THICKNESS and abs(normal[2]) < UPRIGHT_NORMAL
-                and 4 * np.sqrt(values[2]) > PLANE_SPAN)
-
-
 def _rests_on(points: np.ndarray, base: float, below) -> bool:
-    """Whether a cluster's lowest points (within :data:`RESTING_BAND` of its ``base``) lie within
-    :data:`RESTING_GAP` of the points of ``below`` (a KD-tree) for the most part."""
+    """Whether a cluster's lowest points (within :data:`RESTING_BAND` of its ``base``) stand on the
+    points of ``below`` (a KD-tree over their (x, y), its ``z`` beside it) for the most part
+    (:data:`RESTING_SHARE`): under each, within :data:`RESTING_REACH` across, the highest point of
+    ``below`` lies at most :data:`RESTING_GAP` under it and not above it (a robot's arm beside a
+    pile, level with its objects' sides, rests on nothing)."""
+    tree, z = below
     low = points[points[:, 2] <= base + RESTING_BAND]
-    gap, _ = below.query(low, distance_upper_bound=RESTING_GAP)
-    return bool(np.mean(np.isfinite(gap)) >= RESTING_SHARE)
+    near = tree.query_ball_point(low[:, :2], RESTING_REACH)
+    top = np.array([z[n].max() if n else -np.inf for n in near])
+    on = (top >= low[:, 2] - RESTING_GAP) & (top <= low[:, 2] + RESTING_LEVEL)
+    return bool(np.mean(on) >= RESTING_SHARE)

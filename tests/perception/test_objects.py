@@ -32,3 +32,11 @@ def test_a_cluster_longer_than_any_object_is_left_out():
     cup = _box(rng, [-0.2, -0.05, 0.0], [-0.12, 0.03, 0.10])
     kept, out = leave_out_non_objects(np.vstack([plate, cup]), np.repeat([0, 1], [1200, 300]), 0.35)
     assert (kept[:1200] == -1).all() and (kept[1200:] == 1).all() and "longer than 45 cm" in out[0]["why"]
+
+
+def test_an_arm_beside_a_pile_rests_on_nothing():
+    rng = np.random.default_rng(2)
+    cup = _box(rng, [-0.05, -0.05, 0.0], [0.03, 0.03, 0.10])
+    arm = _box(rng, [0.035, -0.02, 0.08], [0.25, 0.02, 0.12])  # level with the cup's side, 8 cm up
+    kept, out = leave_out_non_objects(np.vstack([cup, arm]), np.repeat([0, 1], 300), 0.35)
+    assert (kept[:300] == 0).all() and (kept[300:] == -1).all() and "not on the table or an object" in out[0]["why"]
