@@ -41,11 +41,12 @@ from hgc.labels.scene_grasps import (
     surface_points,
     target_obstacles,
 )
-from hgc.labels.views import scene_object_pool, settle_objects
+from hgc.labels.views import scene_object_pool
 from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
 from hgc.sim.execution_settings import EXECUTION_SETTINGS
 from hgc.sim.scene_grasp import SceneGraspWorld
+from hgc.sim.scene_views import settle_objects
 
 MIN_EXECUTIONS = 1000  # the floor for an agreement figure worth reading
 

@@ -70,7 +70,7 @@ def label_if_needed(cfg: Config, scene_root: str, library_root: str, method: str
     store, indices = evaluation_views(scene_root, scenes)
     if method != "oracle" or any(store.view(i).labelled.any() for i in indices):
         return None
-    from hgc.eval.benchmark import label_benchmark
+    from hgc.labels.benchmark import label_benchmark
 
     print(f"{scene_root}: the oracle needs labels; labelling these scenes by executing grasps in them "
           "(as the scenes stage does)", flush=True)

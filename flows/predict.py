@@ -46,8 +46,8 @@ def export_view(cfg: Config, data_dir: str | Path, split: str, index: int,
 
     from hgc.io import SceneStore
     from hgc.io.camera_input import write_camera_pose
-    from hgc.labels.views import view_depth
     from hgc.objects import ObjectLibrary
+    from hgc.sim.scene_views import view_depth
 
     store = SceneStore(data_dir, split)
     if not 0 <= index < store.num_views:

@@ -4,7 +4,7 @@ GraspIt! (Miller & Allen) plans on the full scene model: simulated annealing (SA
 pose and hand posture (eigengrasp amplitudes), minimising a *contact energy* (virtual
 contacts on the hand should lie on the object's surface, their normals facing it), with
 collisions penalised; the best states are closed ("autoGrasp": every finger until it
-touches) and ranked by the epsilon quality (:mod:`hgc.eval.quality`). The paper ran 360
+touches) and ranked by the epsilon quality (:mod:`hgc.grasps.quality`). The paper ran 360
 proposals, 75K SA steps each, executed the top 2 grasps per object: 40 s per scene.
 
 This version, all ``proposals`` chains as numpy arrays at once:
@@ -75,16 +75,16 @@ from hgc.baselines.graspit_model import (
     SceneModel,
     sample_surface,
 )
-from hgc.eval.quality import epsilon_quality
 from hgc.geometry import axis_angle_to_matrix, make_pose, matrix_to_quat
 from hgc.grasps.candidates import palm_rotations
 from hgc.grasps.grasp_set import GraspSet
+from hgc.grasps.quality import epsilon_quality
 from hgc.hand import Hand
 from hgc.hand.collision import make_manager
-from hgc.labels.scene_grasps import table_fcl
 from hgc.objects.collision import fcl_objects
 from hgc.records import RowRecords
 from hgc.rng import make_rng
+from hgc.sim.drop import table_fcl
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 
 __all__ = [  # the tables and the scene model (hgc.baselines.graspit_model) stay importable from here

@@ -7,6 +7,7 @@ Layout under the data directory::
     benchmarks/<name>/scenes/test/              the scenes (``hgc.io.SceneStore(root, "test")``)
     benchmarks/<name>/settings.json             what the name's key stands for
     benchmarks/<name>/labelled/scenes/test/     the same views with labels, made for the oracle
+                                                (``hgc.labels.benchmark``: labels are the labels stage's)
 
 ``<name>`` = ``<source>-<layout>-<objects per scene>-seed<seed>-<key>``, ``<source>`` being
 ``test-split`` or the folder's slug, e.g. ``test-split-dense-10-seed7-3f2a9c1e``; ``<key>``
@@ -15,33 +16,28 @@ object pool, so changing one makes new scenes instead of reusing old ones. Scene
 everything (objects, drop, cameras, noise, point sample) from ``make_rng(seed, "eval",
 <name without its key>, k)``, so it is the same for any number of scenes and any key; views
 carry no labels (graspable
-and labelled all False, NaN poses) until :func:`label_benchmark` labels them (in-scene
-executions, as the scenes stage does). Batches of ``scenes.scenes_per_batch`` scenes are
+and labelled all False, NaN poses) until ``hgc.labels.benchmark.label_benchmark`` labels them
+(in-scene executions, as the scenes stage does). Batches of ``scenes.scenes_per_batch`` scenes are
 written atomically; a re-run keeps the finished batches that hold the scenes asked for.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
 from hgc.config import Config
-from hgc.io.scenes import SceneStore, batch_lock, finished_batches, remove_partial_writes, write_scene_batch
-from hgc.labels.views import batch_scenes, render_views, settle_objects
+from hgc.io.scenes import SceneStore, finished_batches, write_scene_batch
 from hgc.objects import MeshImportError, ObjectLibrary, build_library, find_mesh_files
 from hgc.objects.importer import slugify
 from hgc.rng import make_rng
+from hgc.sim.scene_views import batch_scenes, render_views, settle_objects
 
 BENCHMARKS_DIR = "benchmarks"
 SPLIT = "test"  # the split the scenes are stored as (the objects are novel: never trained on)
 TEST_SPLIT_SOURCE = "test-split"  # <source> of scenes made of the library's test split
-LABELLED_DIR = "labelled"  # <benchmark>/labelled: the same views with labels (for the oracle)
-DEFAULT_ARM = "smooth"  # labels of another scenes.arm go to <benchmark>/labelled-<arm>
 # scenes.* settings that shape a benchmark's scenes (drop, cameras, depth images, clouds) and
 # so key its folder. The others only label scenes or count and batch them: NOT_SHAPING.
 # tests/eval/test_benchmark.py checks that every scenes setting is in exactly one of the two.
@@ -194,65 +190,3 @@ def build_eval_scenes(cfg: Config, data_dir: str | Path, seed: int, num_scenes: 
             log(f"{name} scene {k + 1}/{num_scenes}: {len(ids)} objects, {len(v)} views")
         write_scene_batch(root, SPLIT, b, views)
     return str(root), SPLIT
-
-
-def labelled_root(root: str | Path, arm: str = DEFAULT_ARM) -> Path:
-    """Where :func:`label_benchmark` stores the labelled copy of the benchmark at ``root``, its
-    labels executed by the arm motion ``arm`` (``scenes.arm``)."""
-    return Path(root) / (LABELLED_DIR if arm == DEFAULT_ARM else f"{LABELLED_DIR}-{arm}")
-
-
-def label_benchmark(cfg: Config, root: str | Path, library_dir: str | Path, log: Callable[[str], None] = print) -> str:
-    """Label a benchmark's stored views on demand, so the oracle can run on any benchmark.
-
-    Each scene's objects get labels from grasps executed in that scene, exactly as the scenes
-    stage labels its scenes (``hgc.labels.label_scene``: proposals from each object's grasp
-    store, FCL filter, execution, checks; ``scenes.trials_per_object`` and
-    ``scenes.robustness_trials`` apply), broadcast to every stored view of the scene
-    (``scenes.label_radius``). Objects without a finished grasp store (a folder of user
-    meshes) get one first, from the grasps stage's own synthesis (``grasps.*``). Random
-    choices come from ``make_rng(run.seed, "benchmark-labels", scene_id)``. Batches are
-    written atomically under their lock; a re-run keeps the finished ones.
-
-    Args: root: the benchmark (``build_eval_scenes``' root). library_dir: its objects' data
-        directory (``library_root``). Returns: the labelled store's root (split ``test``).
-    """
-    from hgc.grasps.synthesis import object_finished, synthesize_stored_object
-    from hgc.hand import load_hand
-    from hgc.labels import broadcast_labels, label_scene
-
-    out = labelled_root(root, cfg.scenes.arm)
-    if out.exists():
-        remove_partial_writes(out, SPLIT)  # a crashed run's temporary writes (live writers' are left alone)
-    store = SceneStore(root, SPLIT)
-    meta = store.metadata()
-    batches = meta["batch"].to_pylist()
-    library = ObjectLibrary(library_dir)
-    for oid in sorted({oid for ids in meta["object_ids"].to_pylist() for oid in ids}):
-        if not object_finished(library_dir, oid):
-            log(f"{oid}: no finished grasp store; simulating its single-object grasps first")
-            synthesize_stored_object(str(library_dir), oid, cfg)
-    hand = load_hand(cfg.hand.name)
-    sc = cfg.scenes
-    for b in sorted(set(batches)):
-        with batch_lock(out, SPLIT, b):
-            if b in finished_batches(out, SPLIT):
-                continue
-            views, labels, scene = [], None, None
-            for i in [i for i, bb in enumerate(batches) if bb == b]:
-                v = store.view(i)
-                rng = make_rng(cfg.run.seed, "benchmark-labels", v.scene_id, v.view_id)
-                if v.scene_id != scene:
-                    scene = v.scene_id
-                    records = [library.get(oid) for oid, _ in v.objects]
-                    poses = np.stack([p for _, p in v.objects])
-                    labels, _ = label_scene(library_dir, hand, records, poses, cfg, scene,
-                                            make_rng(cfg.run.seed, "benchmark-labels", scene))
-                    log(f"{scene}: labelled, {sum(int(lab.graspable.sum()) for lab in labels)} (point, type) labels")
-                lab = broadcast_labels(v.points.astype(float), v.object_index, labels, sc.label_radius,
-                                       sc.table_negative_rate, rng)
-                views.append(dataclasses.replace(v, graspable=lab.graspable, positions=lab.positions,
-                                                 quaternions=lab.quaternions, joints=lab.joints,
-                                                 labelled=lab.labelled, scores=lab.scores))
-            write_scene_batch(out, SPLIT, b, views)
-    return str(out)

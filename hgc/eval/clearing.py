@@ -5,7 +5,7 @@ view): a scene of ``n`` objects is settled in a layout (``structured``: apart,
 ``dense``: a pile; ``hgc.sim.drop.settle``), and then, per attempt:
 
 1. one random camera views the table as it is now (the dataset's views:
-   ``hgc.labels.views.render_views``, unlabelled);
+   ``hgc.sim.scene_views.render_views``, unlabelled);
 2. the method proposes ranked grasps on that cloud; the best one on a visible object
    (``hgc.selection.top_k.pick_per_object``, one per attempt) is executed from the resting
    scene by the data stages' execution (``SceneGraspWorld.execute``: approach, close,
@@ -41,13 +41,13 @@ from hgc.config import Config
 from hgc.eval.benchmark import novel_pool, scenes_config
 from hgc.eval.protocol import Attempt
 from hgc.hand import Hand
-from hgc.labels.views import render_views, settle_objects
 from hgc.objects import ObjectLibrary
 from hgc.rng import make_rng
 from hgc.selection.top_k import pick_per_object
 from hgc.sim.drop import TIMESTEP, DropRun, SettledScene, SettleError, scene_mjcf, settle
 from hgc.sim.execution import body_pose
 from hgc.sim.scene_grasp import SceneGraspWorld
+from hgc.sim.scene_views import render_views, settle_objects
 
 ATTEMPTS_PER_OBJECT = 1.5  # attempt cap = ceil(1.5 n) (paper: 6 / 12 / 18 for 4 / 8 / 12 objects)
 RESETTLE_TIME = 2.0  # s simulated, at most, for the remaining objects to rest again after an attempt
@@ -257,7 +257,7 @@ def run_clearing(cfg: Config, data_dir: str | Path, propose: Callable, seed: int
 
     Scene ``k`` of a setting draws its objects (repeats when the test split has fewer than
     ``count``), drop and views from ``make_rng(seed, "clearing", layout, count, k)``; a set
-    that will not settle is redrawn (``hgc.labels.views.settle_objects``). Deterministic for a seed
+    that will not settle is redrawn (``hgc.sim.scene_views.settle_objects``). Deterministic for a seed
     when ``propose`` is (make a fresh seeded method per run).
 
     Returns: {"rows": one :func:`clearing_rate` dict per setting with ``layout`` and

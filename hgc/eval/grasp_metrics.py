@@ -7,7 +7,7 @@
   voxelize too); "inside the hand" is exact against the hand's capsules and boxes.
 - **Penetration depth**: the deepest MuJoCo contact between the hand and any object when
   the fingers have stalled on the target (mm), the simulator's own measure.
-- **Force closure**: the epsilon quality (``hgc.eval.quality.epsilon_quality``) of the
+- **Force closure**: the epsilon quality (``hgc.grasps.quality.epsilon_quality``) of the
   hand-target contacts at the stall, friction halved (as DexGraspBench), torque scaled by the
   object's radius.
 """
@@ -17,7 +17,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from hgc.eval.quality import epsilon_quality
+from hgc.grasps.quality import epsilon_quality
 from hgc.hand import Hand
 from hgc.hand.occupancy import points_in_hand
 from hgc.sim.drop import bounding_radius

@@ -37,7 +37,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import fcl
 import mujoco
 import numpy as np
 
@@ -53,7 +52,7 @@ from hgc.objects.collision import fcl_objects
 from hgc.records import RowRecords
 from hgc.rng import make_rng
 from hgc.sim.arm import LIFT_HEIGHT, arm_motion
-from hgc.sim.drop import TABLE_THICKNESS
+from hgc.sim.drop import TABLE_THICKNESS, table_fcl
 from hgc.sim.execution import APPROACH_DISTANCE, TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.execution_settings import execution_settings
 from hgc.sim.scene_grasp import SceneGraspWorld
@@ -103,12 +102,6 @@ class Proposals(RowRecords):
 def lift_score(lift: np.ndarray) -> np.ndarray:
     """Label score of a lifted grasp: the share of the wrist's lift the object followed, in (0, 1]."""
     return np.clip(np.asarray(lift, dtype=float) / LIFT_HEIGHT, 0.0, 1.0)
-
-
-def table_fcl(table_half_extent: float, sink: float = 0.0) -> fcl.CollisionObject:
-    """The table box (top at z = -``sink``) as an FCL object; ``sink`` tolerates touching it."""
-    box = fcl.Box(2 * table_half_extent, 2 * table_half_extent, TABLE_THICKNESS)
-    return fcl.CollisionObject(box, fcl.Transform(np.eye(3), np.array([0.0, 0.0, -TABLE_THICKNESS / 2 - sink])))
 
 
 def surface_points(table) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -34,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import fcl
 import mujoco
 import numpy as np
 
@@ -399,3 +400,9 @@ def settle(records: Sequence, cfg: ScenesConfig, rng: np.random.Generator) -> Se
     raise SettleError(f"{m} objects ({cfg.layout} layout) did not come to rest on the table in "
                       f"{cfg.max_resamples + 1} draws; raise scenes.max_settle_time or scenes.settle_speed, "
                       f"enlarge {region} or scenes.table_half_extent, or lower scenes.objects_per_scene")
+
+
+def table_fcl(table_half_extent: float, sink: float = 0.0) -> fcl.CollisionObject:
+    """The table box (top at z = -``sink``) as an FCL object; ``sink`` tolerates touching it."""
+    box = fcl.Box(2 * table_half_extent, 2 * table_half_extent, TABLE_THICKNESS)
+    return fcl.CollisionObject(box, fcl.Transform(np.eye(3), np.array([0.0, 0.0, -TABLE_THICKNESS / 2 - sink])))

@@ -376,8 +376,7 @@ def test_vectorised_table_test_matches_fcl_and_trimesh(hand):
 
     from hgc.geometry import make_pose, random_rotation
     from hgc.hand.collision import make_manager
-    from hgc.labels.scene_grasps import table_fcl
-    from hgc.sim.drop import TABLE_THICKNESS
+    from hgc.sim.drop import TABLE_THICKNESS, table_fcl
 
     collider = hand.collider()
     table = make_manager([table_fcl(0.4)])

@@ -8,8 +8,9 @@ from hgc.geometry import make_pose, quat_to_matrix
 from hgc.hand import load_hand
 from hgc.labels import broadcast_labels, label_scene
 from hgc.labels.broadcast import broadcast_labels_reference
-from hgc.labels.scene_grasps import ObjectLabels, table_fcl
+from hgc.labels.scene_grasps import ObjectLabels
 from hgc.objects.collision import fcl_objects
+from hgc.sim.drop import table_fcl
 from hgc.sim.execution import TABLE_TOLERANCE, pregrasp_pose
 from hgc.sim.scene_grasp import SceneGraspWorld
 from tests.conftest import settled_scene

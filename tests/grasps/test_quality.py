@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hgc.eval.quality import (
+from hgc.grasps.quality import (
     EDGES,
     contact_wrenches,
     epsilon_quality,
