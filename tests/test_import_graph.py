@@ -209,3 +209,23 @@ def test_only_the_flows_own_tests_import_flows():
              if not p.is_relative_to(FLOWS_TESTS) and (mods := flows_imports(p.read_text(), str(p)))]
     assert not found, "tests outside tests/flows/ that import flows (move them to tests/flows/, or run the " \
         "flow as `python -m flows.x`): " + "; ".join(found)
+
+
+def test_a_camera_to_grasps_stays_in_perception_selection_and_below():
+    """``hgc.selection.from_camera`` (what hgc predict runs from depth to ranked grasps) reaches
+    no module of the labels, the benchmark, the baselines, training or pictures, lazily or not;
+    and the benchmark (``hgc.eval``) never reaches a model's module."""
+    graph = import_graph()
+
+    def reach(start: str) -> set[str]:
+        seen, todo = set(), [start]
+        while todo:
+            for dep in graph[todo.pop()] - seen:
+                seen.add(dep)
+                todo.append(dep)
+        return seen
+
+    above = ("hgc.labels", "hgc.eval", "hgc.baselines", "hgc.train", "hgc.viz", "flows")
+    assert not [m for m in reach("hgc.selection.from_camera") if m.startswith(above)]
+    scoring = reach("hgc.eval.protocol") | reach("hgc.eval.grasp_file")
+    assert not [m for m in scoring if m.startswith(("hgc.model", "hgc.baselines", "hgc.train"))]
