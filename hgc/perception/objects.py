@@ -9,6 +9,11 @@ import numpy as np
 
 MAX_BASE = 0.05  # m: a cluster whose lowest point is higher than this does not stand on the table
 MAX_EXTENT = 0.45  # m across the table: longer than the network's whole crop (scenes.crop_extent) is no object
+TABLE_BAND = 0.006  # m of z = 0: the table top's points (the segmentation's table_distance)
+TABLE_CELL = 0.02  # m, the grid the table top's extent is drawn on
+CLOSE_CELLS = 3  # cells of gap closed in it (an object's shadow at the table's edge)
+MIN_TABLE_POINTS = 200  # fewer table points: no table top to be beside
+ON_TABLE_SHARE = 0.5  # of a cluster's points over the table top, at least: else it stands beside the table
 STRUCTURE_GAP = 0.015  # m: context points this close belong to one structure
 FOOT_GAP = 0.01  # m: a cluster's points this close to a tall structure beyond the workspace touch it
 FOOT_SHARE = 0.1  # of its points: a wall's foot touches the wall along its length (an apple beside it: none)
@@ -56,8 +61,10 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
         pieces, how = split_long(cloud, kept, seg.cluster_split, seed), "long ones cut"
     # the pieces again: a wall's foot cut from an object, and what touches a structure beyond the workspace
     pieces, more = leave_out_non_objects(cloud, pieces, max_height, context=context)
+    first = int(pieces.max(initial=-1)) + 1  # the left-out ones numbered after the objects: one id, one cluster
+    rows = [{**row, "cluster": first + k} for k, row in enumerate(left_out + more)]
     return (pieces, f"clusters (hgc.perception: table plane by RANSAC, DBSCAN above it, non-objects left out, {how})",
-            left_out + more)
+            rows)
 
 
 def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: float,
@@ -66,8 +73,9 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     """(labels with every cluster that is not an object on the table set to -1, one row per such
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
-    a wall), it is longer across the table than ``max_extent`` (a robot's mount plate, a shelf;
-    ``main_extent``), it is the foot of a structure beyond the workspace taller than
+    a wall), it stands beside the table top rather than on it (:func:`_table_region`: a robot's arm
+    reaching in over the table's edge), it is longer across the table than ``max_extent`` (a
+    robot's mount plate, a shelf; ``main_extent``), it is the foot of a structure beyond the workspace taller than
     ``max_height`` (:func:`_tall_beyond`: a wall or a robot the workspace cuts, seen in
     ``context``), or it floats: its lowest point lies above ``max_base`` and not on an object that
     stands (a piece of a wall or a shelf; an object resting on another one is kept, however high
@@ -87,10 +95,13 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     top = {c: float(cloud[mask[c], 2].max()) for c in clusters}
     base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
     extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
+    on_table = _table_region(cloud, labels)
+    beside = {c for c in clusters if on_table is not None and np.mean(on_table(cloud[mask[c]])) < ON_TABLE_SHARE}
     beyond = _tall_beyond(context, max_height) if context is not None and len(context) else None
-    foot = {c for c in clusters if beyond is not None
-            and np.mean(beyond.query(cloud[mask[c]], distance_upper_bound=FOOT_GAP)[0] < FOOT_GAP) >= FOOT_SHARE}
-    fits = {c for c in clusters if top[c] <= max_height and extent[c] <= max_extent and c not in foot}
+    foot = {c for c in clusters if beyond is not None and np.mean(
+        beyond.query(cloud[mask[c]], distance_upper_bound=FOOT_GAP)[0] < FOOT_GAP) >= FOOT_SHARE}
+    fits = {c for c in clusters
+            if top[c] <= max_height and extent[c] <= max_extent and c not in foot and c not in beside}
     standing = {c for c in fits if base[c] <= max_base}
     floating = [c for c in sorted(fits) if base[c] > max_base]
     while floating:  # stacks: an object on one that stands stands too
@@ -107,6 +118,7 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
             continue
         why = (f"taller than {100 * max_height:.0f} cm" if top[c] > max_height else
                f"longer than {100 * max_extent:.0f} cm across the table" if extent[c] > max_extent else
+               "beside the table top, not on it" if c in beside else
                f"the foot of a structure taller than {100 * max_height:.0f} cm beyond the workspace" if c in foot else
                f"not on the table or an object (lowest point {100 * base[c]:.0f} cm up)")
         out.append({"cluster": c, "points": int(mask[c].sum()), "top_m": round(top[c], 4),
@@ -114,6 +126,28 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
                     "mask": mask[c]})
         labels[mask[c]] = -1
     return labels, out
+
+
+def _table_region(cloud: np.ndarray, labels: np.ndarray):
+    """``points (K, 3) -> (K,) bool``: over the table top the cloud shows (its points in no cluster
+    within :data:`TABLE_BAND` of z = 0, on a :data:`TABLE_CELL` grid, gaps closed and holes filled,
+    so the table under an object counts), or None when the cloud shows no table."""
+    from scipy import ndimage
+
+    table = cloud[(np.asarray(labels) < 0) & (np.abs(cloud[:, 2]) <= TABLE_BAND), :2]
+    if len(table) < MIN_TABLE_POINTS:
+        return None
+    lo = cloud[:, :2].min(0) - TABLE_CELL
+    cells = np.ceil((cloud[:, :2].max(0) + TABLE_CELL - lo) / TABLE_CELL).astype(int) + 1
+    grid = np.zeros(cells, dtype=bool)
+    ij = np.floor((table - lo) / TABLE_CELL).astype(int)
+    grid[ij[:, 0], ij[:, 1]] = True
+    grid = ndimage.binary_fill_holes(ndimage.binary_closing(grid, iterations=CLOSE_CELLS))
+
+    def over(points: np.ndarray) -> np.ndarray:
+        k = np.clip(np.floor((points[:, :2] - lo) / TABLE_CELL).astype(int), 0, np.array(grid.shape) - 1)
+        return grid[k[:, 0], k[:, 1]]
+    return over
 
 
 def _tall_beyond(context: np.ndarray, max_height: float):
