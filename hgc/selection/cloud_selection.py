@@ -60,19 +60,27 @@ class Selection:
         return self.candidates.select(np.array(sorted(self.failed), dtype=int))
 
 
-def select_on_cloud(view: CloudView, predictor, scorer, hand: Hand, cfg) -> Selection:
+def select_on_cloud(view: CloudView, predictor, scorer, hand: Hand, cfg,
+                    obstacles: np.ndarray | None = None) -> Selection:
     """The evaluation's selection (``cfg.selection``; the cloud sampler from ``cfg.grasps``,
     ``cfg.scenes`` and ``cfg.run.seed``) on ``view``.
 
     Args: predictor: a ``GraspPredictor`` with the selection's decoding
         (``hgc.selection.methods.evaluation_predictor``; None with ``selection.candidates`` sampler).
         scorer: the grasp evaluator (``evaluation_scorer``) when ``selection.ranker`` is evaluator.
+        obstacles: (M, 3) m, table frame, more points the hand must not hold in the cloud checks
+            (what the camera saw outside the workspace: a wall, a robot), never proposed on
+            nor scored; None: the view's cloud alone (the evaluation).
     """
     sel = cfg.selection
     candidates = hgc_method_from_config(predictor, hand, cfg, scorer, checked=False)(view)
     labels = np.asarray(view.object_index)
     if not sel.pregrasp_check:
         return Selection(candidates, pick_per_object(candidates, labels, sel.per_object), {})
-    picks, failed = check_per_object(hand, candidates, np.asarray(view.points, dtype=float), labels, sel.per_object,
-                                     sel.pregrasp_clearance, sel.sweep_check, sel.sweep_clearance)
+    points = np.asarray(view.points, dtype=float)
+    if obstacles is not None and len(obstacles):  # after the view's points: the grasps' indices keep their meaning
+        points = np.vstack([points, np.asarray(obstacles, dtype=float)])
+        labels = np.r_[labels, np.full(len(obstacles), -1, dtype=labels.dtype)]
+    picks, failed = check_per_object(hand, candidates, points, labels, sel.per_object, sel.pregrasp_clearance,
+                                     sel.sweep_check, sel.sweep_clearance)
     return Selection(candidates, picks, failed)

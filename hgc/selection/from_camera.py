@@ -101,7 +101,7 @@ def grasps_from_camera(cfg, camera: CameraInput, predictor, scorer, hand: Hand, 
     tiled = TiledPredictor(predictor, cfg.scenes.crop_extent, cfg.scenes.points_per_view, seed) \
         if predictor is not None else None
     chosen = select_on_cloud(CloudView(cc.points, labels, cc.camera_pose, f"predict-{seed}"), tiled, scorer,
-                             hand, cfg)
+                             hand, cfg, obstacles=cc.context)  # no hand through a wall beyond the workspace
     t3 = time.perf_counter()
     return CameraGrasps(f.depth, f.intrinsics, f.color, cc, labels, source, left_out, chosen,
                         {"cloud": t1 - t0, "objects": t2 - t1, "selection": t3 - t2}, tiled.tiles if tiled else 0)
