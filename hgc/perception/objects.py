@@ -45,7 +45,7 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
         from hgc.io.camera_input import read_segmentation
 
         given = read_segmentation(segmentation, shape).ravel()[pixels] - 1
-        kept, left_out = leave_out_non_objects(cloud, given, max_height)
+        kept, left_out = leave_out_non_objects(cloud, given, max_height, beside=False)
         return kept, f"given: {segmentation}", left_out
     from hgc.perception.segmentation import MIN_CLUSTER, segment_objects, split_long
 
@@ -69,7 +69,7 @@ def cloud_labels(seg, cloud: np.ndarray, pixels: np.ndarray, shape: tuple[int, i
 
 def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: float,
                           max_base: float = MAX_BASE, max_extent: float = MAX_EXTENT,
-                          context: np.ndarray | None = None) -> tuple[np.ndarray, list[dict]]:
+                          context: np.ndarray | None = None, beside: bool = True) -> tuple[np.ndarray, list[dict]]:
     """(labels with every cluster that is not an object on the table set to -1, one row per such
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
@@ -83,7 +83,8 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
 
     Args: cloud: (N, 3) float m, table frame. labels: (N,) int, -1 = none. max_height, max_base:
         m above z = 0. context: (M, 3) m, what the camera saw outside the workspace, above the
-        table (``CameraCloud.context``); None: not looked at.
+        table (``CameraCloud.context``); None: not looked at. beside: False: a cluster beside the
+        table top is kept (a given segmentation's objects: its ids may cover table pixels).
     """
     from scipy.spatial import cKDTree
 
@@ -95,7 +96,7 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     top = {c: float(cloud[mask[c], 2].max()) for c in clusters}
     base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
     extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
-    on_table = _table_region(cloud, labels)
+    on_table = _table_region(cloud, labels) if beside else None
     beside = {c for c in clusters if on_table is not None and np.mean(on_table(cloud[mask[c]])) < ON_TABLE_SHARE}
     beyond = _tall_beyond(context, max_height) if context is not None and len(context) else None
     foot = {c for c in clusters if beyond is not None and np.mean(
