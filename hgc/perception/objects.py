@@ -11,7 +11,7 @@ MAX_BASE = 0.05  # m: a cluster whose lowest point is higher than this does not 
 MAX_EXTENT = 0.45  # m across the table: longer than the network's whole crop (scenes.crop_extent) is no object
 TABLE_BAND = 0.006  # m of z = 0: the table top's points (the segmentation's table_distance)
 TABLE_CELL = 0.02  # m, the grid the table top's extent is drawn on
-CLOSE_CELLS = 3  # cells of gap closed in it (an object's shadow at the table's edge)
+CLOSE_CELLS = 3  # cells of gap closed in it (an object's shadow, the holes of a dark surface's depth)
 MIN_TABLE_POINTS = 200  # fewer table points: no table top to be beside
 ON_TABLE_SHARE = 0.5  # of a cluster's points over the table top, at least: else it stands beside the table
 STRUCTURE_GAP = 0.015  # m: context points this close belong to one structure
@@ -73,8 +73,8 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     """(labels with every cluster that is not an object on the table set to -1, one row per such
     cluster: ``cluster``, ``points``, ``top_m``, ``base_m``, ``centre``, ``why`` and ``mask`` ((N,)
     bool, its points)). Not an object: its highest point lies above ``max_height`` (a robot's base,
-    a wall), it stands beside the table top rather than on it (:func:`_table_region`: a robot's arm
-    reaching in over the table's edge), it is longer across the table than ``max_extent`` (a
+    a wall), it stands beside the table top rather than over it (:func:`_table_region`: a robot's
+    arm reaching in over the table's edge, a shelf beyond it), it is longer across the table than ``max_extent`` (a
     robot's mount plate, a shelf; ``main_extent``), it is the foot of a structure beyond the workspace taller than
     ``max_height`` (:func:`_tall_beyond`: a wall or a robot the workspace cuts, seen in
     ``context``), or it floats: its lowest point lies above ``max_base`` and not on an object that
@@ -130,25 +130,32 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
 
 
 def _table_region(cloud: np.ndarray, labels: np.ndarray):
-    """``points (K, 3) -> (K,) bool``: over the table top the cloud shows (its points in no cluster
-    within :data:`TABLE_BAND` of z = 0, on a :data:`TABLE_CELL` grid, gaps closed and holes filled,
-    so the table under an object counts), or None when the cloud shows no table."""
+    """``points (K, 3) -> (K,) bool``: over the table top the cloud shows: the convex hull (a table
+    top is convex) of the largest connected patch of its points in no cluster within
+    :data:`TABLE_BAND` of z = 0, on a :data:`TABLE_CELL` grid with gaps of :data:`CLOSE_CELLS`
+    closed, so the table under an object, at the workspace's edge too, counts; None when the cloud
+    shows no table."""
     from scipy import ndimage
+    from scipy.spatial import Delaunay, QhullError
 
     table = cloud[(np.asarray(labels) < 0) & (np.abs(cloud[:, 2]) <= TABLE_BAND), :2]
     if len(table) < MIN_TABLE_POINTS:
         return None
-    lo = cloud[:, :2].min(0) - TABLE_CELL
-    cells = np.ceil((cloud[:, :2].max(0) + TABLE_CELL - lo) / TABLE_CELL).astype(int) + 1
+    lo = table.min(0) - CLOSE_CELLS * TABLE_CELL
+    cells = np.ceil((table.max(0) - lo) / TABLE_CELL).astype(int) + 2 * CLOSE_CELLS + 1
     grid = np.zeros(cells, dtype=bool)
     ij = np.floor((table - lo) / TABLE_CELL).astype(int)
     grid[ij[:, 0], ij[:, 1]] = True
-    grid = ndimage.binary_fill_holes(ndimage.binary_closing(grid, iterations=CLOSE_CELLS))
-
-    def over(points: np.ndarray) -> np.ndarray:
-        k = np.clip(np.floor((points[:, :2] - lo) / TABLE_CELL).astype(int), 0, np.array(grid.shape) - 1)
-        return grid[k[:, 0], k[:, 1]]
-    return over
+    patches, n = ndimage.label(ndimage.binary_closing(grid, iterations=CLOSE_CELLS), np.ones((3, 3)))
+    if n == 0:
+        return None
+    largest = np.argwhere(patches == 1 + np.argmax(np.bincount(patches.ravel())[1:]))
+    corners = (largest[:, None, :] + np.array([[0, 0], [0, 1], [1, 0], [1, 1]])).reshape(-1, 2) * TABLE_CELL + lo
+    try:
+        hull = Delaunay(np.unique(corners, axis=0))
+    except QhullError:
+        return None
+    return lambda points: hull.find_simplex(np.asarray(points)[:, :2]) >= 0
 
 
 def _tall_beyond(context: np.ndarray, max_height: float):
