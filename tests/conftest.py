@@ -82,6 +82,20 @@ def prefect_api():
     log.close()
 
 
+@pytest.fixture
+def memory_url():
+    """A fresh ``memory://`` data directory, removed afterwards (the memory filesystem is process-wide)."""
+    import uuid
+
+    import fsspec
+
+    url = f"memory://hgc-test-{uuid.uuid4().hex[:8]}"
+    yield url
+    fs, root = fsspec.core.url_to_fs(url)
+    if fs.exists(root):
+        fs.rm(root, recursive=True)
+
+
 @pytest.fixture(scope="session")
 def grasp_library(tmp_path_factory):
     """A smoke-config object library with simulated grasps (no Prefect), shared by the scene tests.

@@ -5,8 +5,6 @@ is needed. The URL store itself: tests/io/test_location.py.
 
 from __future__ import annotations
 
-import uuid
-
 import fsspec
 import pytest
 
@@ -15,16 +13,6 @@ from hgc.io import read_object_grasps
 from hgc.io.location import DataLocation
 
 pytestmark = pytest.mark.usefixtures("prefect_api")  # one real local Prefect server per session
-
-
-@pytest.fixture
-def memory_url():
-    """A fresh ``memory://`` data directory, removed afterwards (the memory filesystem is process-wide)."""
-    url = f"memory://hgc-test-{uuid.uuid4().hex[:8]}"
-    yield url
-    fs, root = fsspec.core.url_to_fs(url)
-    if fs.exists(root):
-        fs.rm(root, recursive=True)
 
 
 @pytest.mark.slow  # ~11 s (the default run's budget); the URL store itself: the tests above

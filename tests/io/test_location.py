@@ -6,22 +6,11 @@ The flows' round trip through a ``memory://`` data directory: tests/flows/test_l
 from __future__ import annotations
 
 import importlib.util
-import uuid
 
 import fsspec
 import pytest
 
 from hgc.io.location import DataLocation, in_finish_order, mirror_dir
-
-
-@pytest.fixture
-def memory_url():
-    """A fresh ``memory://`` data directory, removed afterwards (the memory filesystem is process-wide)."""
-    url = f"memory://hgc-test-{uuid.uuid4().hex[:8]}"
-    yield url
-    fs, root = fsspec.core.url_to_fs(url)
-    if fs.exists(root):
-        fs.rm(root, recursive=True)
 
 
 def test_plain_path_and_file_url_are_the_same_local_folder(tmp_path):
