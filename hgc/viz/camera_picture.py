@@ -76,7 +76,8 @@ def base_image(color: np.ndarray | None, depth: np.ndarray) -> Image.Image:
 def draw_on_image(image: Image.Image, intrinsics: Intrinsics, camera_pose: np.ndarray, pixels: np.ndarray,
                   labels: np.ndarray, grasps: GraspSet, hand: Hand, excluded: dict[str, np.ndarray] | None = None,
                   caption: str | None = None) -> Image.Image:
-    """``image`` with the clusters outlined and ``grasps`` (table frame, best first) drawn.
+    """``image`` with the clusters outlined and ``grasps`` (table frame, best first) drawn; with
+    ``caption``, a band holding it above the image.
 
     Args: pixels: (N,) int64 flat pixel of each cloud point. labels: (N,) int cluster per point
         (-1 = none). excluded: name -> (N,) bool points of each cluster left out (grey).
@@ -118,9 +119,11 @@ def draw_on_image(image: Image.Image, intrinsics: Intrinsics, camera_pose: np.nd
             if np.isfinite(uv_pre[k]).all():  # the rank at the line's outer end, clear of the object
                 draw.text(tuple(uv_pre[k]), str(k + 1), fill=(255, 255, 255), font=font, anchor="mm",
                           stroke_width=2, stroke_fill=(0, 0, 0))
-    if caption:
-        draw.rectangle([0, 0, w, CAPTION_PX + 8], fill=(0, 0, 0))
-        draw.text((6, 4), caption, fill=(255, 255, 255), font=small)
+    if caption:  # a band above the image, so that no grasp drawn at its top edge is hidden
+        framed = Image.new("RGB", (w, h + CAPTION_PX + 8), (0, 0, 0))
+        framed.paste(img, (0, CAPTION_PX + 8))
+        ImageDraw.Draw(framed).text((6, 4), caption, fill=(255, 255, 255), font=small)
+        return framed
     return img
 
 
