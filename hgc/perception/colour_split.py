@@ -33,15 +33,9 @@ def srgb_to_lab(rgb: np.ndarray) -> np.ndarray:
 
 def _holds_together(points: np.ndarray, radius: float) -> bool:
     """Whether most of ``points`` (:data:`CONNECTED_SHARE`) form one piece at ``radius``."""
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
+    from hgc.perception.segmentation import connected_pieces
 
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
-    from scipy.sparse import coo_matrix
-
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(points), len(points)))
-    _, piece = connected_components(graph, directed=False)
-    return np.bincount(piece).max() >= CONNECTED_SHARE * len(points)
+    return np.bincount(connected_pieces(points, radius)).max() >= CONNECTED_SHARE * len(points)
 
 
 def colour_cut(points: np.ndarray, lab: np.ndarray, radius: float, min_cluster: int, seed: int = 0,

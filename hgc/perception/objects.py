@@ -97,12 +97,12 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
     base = {c: float(cloud[mask[c], 2].min()) for c in clusters}
     extent = {c: main_extent(cloud[mask[c]]) for c in clusters}
     on_table = _table_region(cloud, labels) if beside else None
-    beside = {c for c in clusters if on_table is not None and np.mean(on_table(cloud[mask[c]])) < ON_TABLE_SHARE}
+    off_table = {c for c in clusters if on_table is not None and np.mean(on_table(cloud[mask[c]])) < ON_TABLE_SHARE}
     beyond = _tall_beyond(context, max_height) if context is not None and len(context) else None
     foot = {c for c in clusters if beyond is not None and np.mean(
         beyond.query(cloud[mask[c]], distance_upper_bound=FOOT_GAP)[0] < FOOT_GAP) >= FOOT_SHARE}
     fits = {c for c in clusters
-            if top[c] <= max_height and extent[c] <= max_extent and c not in foot and c not in beside}
+            if top[c] <= max_height and extent[c] <= max_extent and c not in foot and c not in off_table}
     standing = {c for c in fits if base[c] <= max_base}
     floating = [c for c in sorted(fits) if base[c] > max_base]
     while floating:  # stacks: an object on one that stands stands too
@@ -119,7 +119,7 @@ def leave_out_non_objects(cloud: np.ndarray, labels: np.ndarray, max_height: flo
             continue
         why = (f"taller than {100 * max_height:.0f} cm" if top[c] > max_height else
                f"longer than {100 * max_extent:.0f} cm across the table" if extent[c] > max_extent else
-               "beside the table top, not on it" if c in beside else
+               "beside the table top, not on it" if c in off_table else
                f"the foot of a structure taller than {100 * max_height:.0f} cm beyond the workspace" if c in foot else
                f"not on the table or an object (lowest point {100 * base[c]:.0f} cm up)")
         out.append({"cluster": c, "points": int(mask[c].sum()), "top_m": round(top[c], 4),
@@ -161,14 +161,12 @@ def _table_region(cloud: np.ndarray, labels: np.ndarray):
 def _tall_beyond(context: np.ndarray, max_height: float):
     """A KD-tree of the context points that belong to structures rising above ``max_height``
     (connected at :data:`STRUCTURE_GAP`), or None when there are none."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
+    from hgc.perception.segmentation import connected_pieces
+
     pts = np.asarray(context, dtype=float)
-    pairs = cKDTree(pts).query_pairs(STRUCTURE_GAP, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
-    _, piece = connected_components(graph, directed=False)
+    piece = connected_pieces(pts, STRUCTURE_GAP)
     top = np.full(piece.max() + 1, -np.inf)
     np.maximum.at(top, piece, pts[:, 2])
     tall = pts[top[piece] > max_height]

@@ -109,6 +109,19 @@ def main_extent(points: np.ndarray) -> float:
     return float(hi - lo)
 
 
+def connected_pieces(points: np.ndarray, radius: float) -> np.ndarray:
+    """(N,) int the piece of each of ``points`` (N, 3) m: points closer than ``radius`` m are joined,
+    and so, step by step, whatever they reach (connected components of the radius graph)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    pts = np.asarray(points, dtype=float)
+    pairs = cKDTree(pts).query_pairs(radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
+    return connected_components(graph, directed=False)[1]
+
+
 def split_long(points: np.ndarray, labels: np.ndarray, split: float, seed: int = 0) -> np.ndarray:
     """``labels`` with every cluster longer than ``split`` (:func:`main_extent`) cut by k-means in
     (x, y) into ``ceil(extent / split)`` pieces; renumbered largest first.

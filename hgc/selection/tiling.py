@@ -12,6 +12,8 @@ network whole, as before.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from hgc.grasps.grasp_set import GraspSet
@@ -59,17 +61,17 @@ class TiledPredictor:
         if len(cores) == 1:
             return self.predictor.predict(pts)
         rng = np.random.default_rng(self.seed)
+        x, y = pts[:, 0], pts[:, 1]
         parts = []
         for x0, y0, x1, y1 in cores:
-            x, y = pts[:, 0], pts[:, 1]
             in_core = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
             seen = np.flatnonzero((x >= x0 - self.margin) & (x < x1 + self.margin) & (y >= y0 - self.margin)
                                   & (y < y1 + self.margin))
             if not in_core.any() or len(seen) < MIN_TILE_POINTS:
                 continue
-            seen = seen[np.sort(sample_points(len(seen), min(len(seen), self.points_per_tile), rng))]
+            seen = seen[sample_points(len(seen), min(len(seen), self.points_per_tile), rng)]  # sorted
             g = self.predictor.predict(pts[seen])
             g = g.select(np.flatnonzero(in_core[seen[g.point_indices]])) if len(g) else g
-            parts.append(g.__class__(g.positions, g.quaternions, g.joints, g.types, g.scores, seen[g.point_indices]))
+            parts.append(dataclasses.replace(g, point_indices=seen[g.point_indices]))
         merged = GraspSet.concat(parts)
         return merged.select(np.argsort(-merged.scores, kind="stable"))
