@@ -47,12 +47,12 @@ def lift_again(out: dict, grasps: dict, count: int, seed: int, table_half_extent
     (``table_half_extent``: m, where the evaluation's JSON does not say)."""
     hand = load_hand(out.get("hand", "hit_dlr2"))
     store = SceneStore(Path(out["scene_root"]), "test")
-    ids = store.metadata()["view_id"].to_pylist()
+    ids = store.view_positions
     rows = np.flatnonzero(np.asarray(grasps["success"], dtype=bool))[:count]
     rng = make_rng(seed, "candidate-quality-again")
     again, worlds = 0, {}
     for n in rows:
-        view = store.view(ids.index(str(grasps["view_id"][n])))
+        view = store.view(ids[str(grasps["view_id"][n])])
         if view.scene_id not in worlds:  # a scene's views share one world (each execution starts from rest)
             worlds[view.scene_id] = results_world(out, view, hand, table_half_extent, out.get("mode", "approach"),
                                                   out.get("friction"))

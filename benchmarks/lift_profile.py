@@ -50,7 +50,7 @@ def main() -> None:
     out, grasps = read_results(args.results)
     hand = load_hand(cfg.hand.name)
     store = SceneStore(Path(out["scene_root"]), "test")
-    ids = store.metadata()["view_id"].to_pylist()
+    ids = store.view_positions
     chosen = [n for n in range(len(grasps["outcome"])) if str(grasps["outcome"][n]) in CLOSED][:args.attempts]
     if not chosen:
         raise SystemExit(f"{args.results}: no attempt whose fingers closed ({', '.join(CLOSED)})")
@@ -59,7 +59,7 @@ def main() -> None:
     for mode in modes:
         lifted, peaks, grips, worlds = 0, [], [], {}
         for n in chosen:
-            view = store.view(ids.index(str(grasps["view_id"][n])))
+            view = store.view(ids[str(grasps["view_id"][n])])
             if view.scene_id not in worlds:  # a scene's views share one world (each execution starts from rest)
                 worlds[view.scene_id] = results_world(out, view, hand, cfg.scenes.table_half_extent, mode, None)
             world = worlds[view.scene_id]

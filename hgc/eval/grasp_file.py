@@ -57,7 +57,7 @@ def write_grasp_file(path: str | Path, hand: Hand, proposals: Proposals, object_
 
 def target_poses(store, proposals: Proposals) -> np.ndarray:
     """(K, 4, 4) each grasp's target object -> world at rest in its stored view (identity for none)."""
-    position = {vid: i for i, vid in enumerate(store.metadata()["view_id"].to_pylist())}
+    position = store.view_positions
     out = np.tile(np.eye(4), (len(proposals), 1, 1))
     for view in proposals.views.tolist():
         rows = proposals.of_view(view)

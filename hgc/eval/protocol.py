@@ -126,7 +126,7 @@ def score_views(store, proposals: Proposals, hand: Hand, library: ObjectLibrary,
     Raises: KeyError naming a view of ``proposals`` that ``store`` does not hold.
     """
     check_mode(mode)
-    position = {vid: i for i, vid in enumerate(store.metadata()["view_id"].to_pylist())}
+    position = store.view_positions
     attempts: list[Attempt] = []
     pairs, scenes = 0, set()
     world, d, world_scene = None, None, None  # one scene's world at a time (a scene's views are stored together)

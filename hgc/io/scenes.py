@@ -37,6 +37,7 @@ import tempfile
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import AbstractContextManager
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -290,6 +291,11 @@ class SceneStore:
     def metadata(self) -> pa.Table:
         """One row per view of the finished batches (VIEW_SCHEMA), in view order."""
         return self._meta
+
+    @cached_property
+    def view_positions(self) -> dict[str, int]:
+        """view id -> its index in this store (for :meth:`view`)."""
+        return {vid: i for i, vid in enumerate(self._meta["view_id"].to_pylist())}
 
     def first_scenes(self, scenes: int | None = None) -> list[int]:
         """Indices of the views of the first ``scenes`` scenes in scene-id order (None or 0: every view)."""

@@ -352,12 +352,12 @@ def replay_results(results: str | Path, attempt: int, hand: Hand, table_half_ext
         raise IndexError(f"--attempt {attempt}: {results} has {total} attempts (0 to {total - 1})")
     scene_root = Path(out["scene_root"])
     store = SceneStore(scene_root, "test")
-    ids = store.metadata()["view_id"].to_pylist()
+    ids = store.view_positions
     view_id = str(grasps["view_id"][attempt])
     if view_id not in ids:
         raise ValueError(f"attempt {attempt}: view {view_id} is not in {scene_root}'s test split; run from the "
                          "folder the evaluation ran in (scene_root is relative to it)")
-    view = store.view(ids.index(view_id))
+    view = store.view(ids[view_id])
     world = results_world(out, view, hand, table_half_extent, out.get("mode", "approach"), out.get("friction"),
                           library_root)
     a = read_attempt(grasps, attempt, view.objects)
@@ -376,14 +376,14 @@ def replay_examples(attempts: list[Attempt], store, library: ObjectLibrary, hand
         objects. mode, friction: the protocol the attempts were judged by.
     Returns: the GIFs written (an outcome no attempt had is skipped).
     """
-    ids = store.metadata()["view_id"].to_pylist()
+    ids = store.view_positions
     paths = []
     for outcome in outcomes:
         n = next((i for i, a in enumerate(attempts) if a.outcome == outcome), None)
         if n is None:
             continue
         a = attempts[n]
-        view = store.view(ids.index(a.view_id))
+        view = store.view(ids[a.view_id])
         world = build_world(hand, [library.get(o) for o, _ in view.objects], np.stack([p for _, p in view.objects]),
                             table_half_extent, mode, friction)
         title = f"attempt {n}: {hand.type_names[a.type]} on {a.object_id} ({a.view_id})"
