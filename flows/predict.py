@@ -111,15 +111,16 @@ def predict_depth(cfg: Config, camera: CameraInput, out: str | Path = OUT_DIR, c
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     k = len(ranked_set)
+    if view is not None:  # --from-view: addressed to the stored view's objects (hgc evaluate --grasps scores it)
+        views, targets = np.array([view.view_id]), targets_in_view(view, cloud, labels, ranked_set.point_indices)
+        propose_s = np.array([seen.seconds["selection"] + seen.seconds["objects"]])
+    else:
+        views, targets, propose_s = np.array([], dtype=str), np.full(k, -1, dtype=np.int64), np.zeros(0)
     proposals = Proposals(
-        view_id=np.full(k, view.view_id if view is not None else "", dtype=object).astype(str),
-        object_index=targets_in_view(view, cloud, labels, ranked_set.point_indices) if view is not None
-        else np.full(k, -1, dtype=np.int64),
+        view_id=np.full(k, view.view_id if view is not None else ""), object_index=targets,
         cluster=labels[ranked_set.point_indices].astype(np.int64), point_index=ranked_set.point_indices,
         type=ranked_set.types, score=ranked_set.scores, palm_pose=ranked_set.palm_poses(), joints=ranked_set.joints,
-        views=np.array([view.view_id] if view is not None else [], dtype=str),
-        propose_s=np.array([seen.seconds["selection"] + seen.seconds["objects"]] if view is not None else []),
-        method="hgc predict")
+        views=views, propose_s=propose_s, method="hgc predict")
     npz = write_grasp_file(out / "grasps.npz", hand, proposals, np.broadcast_to(np.eye(4), (k, 4, 4)), cloud=cloud,
                            cloud_cluster=labels)
     write_camera_pose(out / "camera_pose_used.json", pose)  # the pose the grasps are in: given or found
