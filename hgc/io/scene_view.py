@@ -27,6 +27,36 @@ POINT_ARRAYS: dict[str, tuple[tuple[int, ...], type]] = {
 LABEL_ARRAYS = ("positions", "quaternions", "joints", "scores")  # NaN exactly where graspable is False
 
 
+@dataclass(frozen=True)
+class PointLabels:
+    """The label fields of a view's N points (those of :class:`SceneView`), world frame; NaN where
+    not graspable.
+
+    graspable: (N, 5) bool. positions: (N, 5, 3) float32 m. quaternions: (N, 5, 4) float32.
+    joints: (N, 5, 20) float32 rad. scores: (N, 5) float32. labelled: (N,) bool.
+    """
+
+    graspable: np.ndarray
+    positions: np.ndarray
+    quaternions: np.ndarray
+    joints: np.ndarray
+    scores: np.ndarray
+    labelled: np.ndarray
+
+
+def label_arrays(n: int) -> tuple[np.ndarray, ...]:
+    """:class:`PointLabels`' arrays for ``n`` points with nothing labelled (graspable False, NaN poses)."""
+    return (np.zeros((n, NUM_TYPES), dtype=bool), np.full((n, NUM_TYPES, 3), np.nan, dtype=np.float32),
+            np.full((n, NUM_TYPES, 4), np.nan, dtype=np.float32),
+            np.full((n, NUM_TYPES, NUM_JOINTS), np.nan, dtype=np.float32),
+            np.full((n, NUM_TYPES), np.nan, dtype=np.float32), np.zeros(n, dtype=bool))
+
+
+def unlabelled(n: int) -> PointLabels:
+    """Labels of ``n`` points of which none is labelled (an evaluation scene's views)."""
+    return PointLabels(*label_arrays(n))
+
+
 @dataclass(frozen=True, eq=False)
 class SceneView:
     """One labelled single-view point cloud of a scene (contract: ``hgc.io.SceneStore.view``).

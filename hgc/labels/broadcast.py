@@ -14,41 +14,11 @@ Rule (paper, section IV-B, with one documented change):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.spatial import cKDTree
 
-from hgc.hand.grasp_types import NUM_TYPES
+from hgc.io.scene_view import PointLabels, label_arrays
 from hgc.labels.scene_grasps import ObjectLabels
-
-
-@dataclass(frozen=True)
-class PointLabels:
-    """Per observed point (N of them), world frame; NaN where not graspable.
-
-    graspable: (N, 5) bool. positions: (N, 5, 3) float32 m. quaternions: (N, 5, 4) float32.
-    joints: (N, 5, 20) float32 rad. scores: (N, 5) float32. labelled: (N,) bool.
-    """
-
-    graspable: np.ndarray
-    positions: np.ndarray
-    quaternions: np.ndarray
-    joints: np.ndarray
-    scores: np.ndarray
-    labelled: np.ndarray
-
-
-def _unlabelled(n: int) -> tuple[np.ndarray, ...]:
-    """Label arrays for n points with nothing labelled (graspable False, NaN poses)."""
-    return (np.zeros((n, NUM_TYPES), dtype=bool), np.full((n, NUM_TYPES, 3), np.nan, dtype=np.float32),
-            np.full((n, NUM_TYPES, 4), np.nan, dtype=np.float32), np.full((n, NUM_TYPES, 20), np.nan, dtype=np.float32),
-            np.full((n, NUM_TYPES), np.nan, dtype=np.float32), np.zeros(n, dtype=bool))
-
-
-def unlabelled(n: int) -> PointLabels:
-    """Labels of ``n`` points of which none is labelled (an evaluation scene's views)."""
-    return PointLabels(*_unlabelled(n))
 
 
 def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list[ObjectLabels], radius: float,
@@ -62,7 +32,7 @@ def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list
         radius: m, KD-tree query radius.
         table_rate: share of table points labelled negative.
     """
-    g, pos, quat, joints, scores, labelled = _unlabelled(len(points))
+    g, pos, quat, joints, scores, labelled = label_arrays(len(points))
     for i, ob in enumerate(objects):
         mine = np.flatnonzero(object_index == i)
         if len(mine) == 0 or len(ob.points) == 0:
@@ -84,7 +54,7 @@ def broadcast_labels(points: np.ndarray, object_index: np.ndarray, objects: list
 
 def broadcast_labels_reference(points, object_index, objects, radius, table_rate, rng) -> PointLabels:
     """Slow, obvious version (brute-force nearest point) that the tests compare against."""
-    g, pos, quat, joints, scores, labelled = _unlabelled(len(points))
+    g, pos, quat, joints, scores, labelled = label_arrays(len(points))
     for n in range(len(points)):
         i = int(object_index[n])
         if i < 0 or len(objects[i].points) == 0:

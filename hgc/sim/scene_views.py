@@ -17,7 +17,7 @@ import numpy as np
 
 from hgc.config import Config, ScenesConfig
 from hgc.geometry.pinhole import Intrinsics
-from hgc.hand.grasp_types import NUM_TYPES
+from hgc.io.scene_view import unlabelled
 from hgc.io.scenes import SceneView
 from hgc.objects import ObjectLibrary
 from hgc.perception.depth_cloud import crop_region, crop_workspace, depth_to_points, preprocess_depth, sample_cloud
@@ -27,17 +27,6 @@ from hgc.sim.sensor_noise import structured_light
 
 OBJECT_REDRAWS = 2  # new object sets tried when a set will not settle (after settle's own pose redraws)
 SEEN_GROUPS = (0, 3)  # geom groups the camera sees: the table (0) and objects' collision parts (3)
-
-
-class _Unlabelled:
-    """The label fields of ``n`` points of which none is labelled (graspable False, NaN poses)."""
-
-    def __init__(self, n: int) -> None:
-        self.graspable, self.labelled = np.zeros((n, NUM_TYPES), dtype=bool), np.zeros(n, dtype=bool)
-        self.positions = np.full((n, NUM_TYPES, 3), np.nan, dtype=np.float32)
-        self.quaternions = np.full((n, NUM_TYPES, 4), np.nan, dtype=np.float32)
-        self.joints = np.full((n, NUM_TYPES, 20), np.nan, dtype=np.float32)
-        self.scores = np.full((n, NUM_TYPES), np.nan, dtype=np.float32)
 
 
 def draw_ids(pool: Sequence[str], count: int, rng: np.random.Generator, repeat: bool = False) -> list[str]:
@@ -124,7 +113,7 @@ def render_views_timed(records, ids, settled, cfg, rng, scene_id, num_views=None
                                    f"and scenes.workspace")
             pts, pix = sample_cloud(pts, pix, keep, sc.points_per_view, rng)
             obj_index = geom_to_object[gid.reshape(-1)[pix]]
-            lab = _Unlabelled(len(pts)) if label is None else label(pts, obj_index, rng)
+            lab = unlabelled(len(pts)) if label is None else label(pts, obj_index, rng)
             views.append(SceneView(
                 points=pts.astype(np.float32), graspable=lab.graspable, positions=lab.positions,
                 quaternions=lab.quaternions, joints=lab.joints, object_index=obj_index.astype(np.int16),
