@@ -56,16 +56,14 @@ def write_grasp_file(path: str | Path, hand: Hand, proposals: Proposals, object_
 
 
 def target_poses(store, proposals: Proposals) -> np.ndarray:
-    """(K, 4, 4) each grasp's target object -> world at rest in its stored view (identity for none)."""
-    position = store.view_positions
+    """(K, 4, 4) each grasp's target object -> world at rest in its stored view (identity for none),
+    from the store's view table (no view's points read)."""
+    meta = store.metadata()
+    poses = dict(zip(meta["view_id"].to_pylist(), meta["object_poses"].to_pylist(), strict=True))
     out = np.tile(np.eye(4), (len(proposals), 1, 1))
-    for view in proposals.views.tolist():
-        rows = proposals.of_view(view)
-        if len(rows):
-            objects = store.view(position[view]).objects
-            for k in rows.tolist():
-                if proposals.object_index[k] >= 0:
-                    out[k] = objects[int(proposals.object_index[k])][1]
+    for k, (view, o) in enumerate(zip(proposals.view_id.tolist(), proposals.object_index.tolist(), strict=True)):
+        if o >= 0:
+            out[k] = np.asarray(poses[view][o], dtype=np.float64).reshape(4, 4)
     return out
 
 
